@@ -1,0 +1,346 @@
+//! `FluidPlugin`: the core's WCSPH stages as Bevy systems, substepped inside `FixedUpdate`.
+//!
+//! Each fixed step, [`FluidStep`] first syncs the wall collider with the [`Wall`] entities (only
+//! when they were added, changed or removed), then runs the [`FluidSubstep`] schedule as many
+//! times as the stable time-step bound asks. Everything here runs under `MinimalPlugins`.
+
+use crate::sim::{
+    self, geom::Aabb, grid::SpatialHash, particles::ParticleStore, scene::SolverSettings, stats::FluidStats,
+    timestep::SubstepClock, walls::WallSet, wcsph::SphParams, wcsph::Threads,
+};
+use bevy::ecs::schedule::ScheduleLabel;
+use bevy::prelude::*;
+
+/// The schedule that holds one substep's stages; [`FluidStep`] runs it repeatedly.
+#[derive(ScheduleLabel, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct FluidSubstep;
+
+/// The seed's stages of one substep, chained in this order inside [`FluidSubstep`]:
+/// 1. `BuildHash`: sort particles into the neighbour grid (and reorder the store);
+/// 2. `Density`: density and pressure;
+/// 3. `Forces`: pressure, viscosity, surface tension, gravity;
+/// 4. `Integrate`: pick the substep within the stable bound, symplectic Euler;
+/// 5. `Collide`: swept collision against walls and the domain.
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum FluidSystems {
+    /// Stage 1: neighbour grid.
+    BuildHash,
+    /// Stage 2: density and pressure.
+    Density,
+    /// Stage 3: forces.
+    Forces,
+    /// Stage 4: integration.
+    Integrate,
+    /// Stage 5: wall collision.
+    Collide,
+}
+
+/// The fixed-step work of the fluid, in `FixedUpdate`: wall sync, then the substep loop.
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct FluidStep;
+
+/// Solver settings, editable at run time. Changing it rebuilds the derived parameters.
+#[derive(Resource, Reflect, Clone, Debug, PartialEq)]
+#[reflect(Resource)]
+pub struct FluidConfig {
+    /// Particle spacing dx (m); sets h and the particle mass. Default: `0.025`.
+    pub spacing: f32,
+    /// Support radius over spacing, h/dx (1). Default: `2.0`.
+    pub smoothing_ratio: f32,
+    /// Rest density ρ₀ (kg/m³). Default: `1000.0`.
+    pub rest_density: f32,
+    /// Tait stiffness k_gas (Pa). Default: `5.7e5`.
+    pub k_gas: f32,
+    /// Tait exponent γ (1). Default: `7.0`.
+    pub gamma: f32,
+    /// Dynamic viscosity μ (Pa·s), also holding the fluid at walls (no slip). Default: `10.0`.
+    pub viscosity: f32,
+    /// Surface tension σ (N/m). Default: `0.0`.
+    pub surface_tension: f32,
+    /// Wall restitution (1, 0..=1). Default: `0.0`.
+    pub restitution: f32,
+    /// Wall friction (1, 0..=1). Default: `0.0`.
+    pub friction: f32,
+    /// Fewest substeps per fixed step. Default: `1`.
+    pub min_substeps: u32,
+    /// Most substeps per fixed step; beyond it simulated time is dropped. Default: `4000`.
+    pub max_substeps: u32,
+    /// Gravity (m/s²). Default: `(0, −9.81)`.
+    pub gravity: Vec2,
+    /// Run the passes on rayon's thread pool (results are identical either way). Default: `true`.
+    pub parallel: bool,
+}
+
+impl Default for FluidConfig {
+    fn default() -> Self {
+        Self::from_settings(&SolverSettings::default(), 0.025, Vec2::new(0.0, -9.81))
+    }
+}
+
+impl FluidConfig {
+    /// The config a scene's solver settings, spacing and gravity describe.
+    pub fn from_settings(s: &SolverSettings, spacing: f32, gravity: Vec2) -> Self {
+        Self {
+            spacing,
+            smoothing_ratio: s.smoothing_ratio,
+            rest_density: s.rest_density,
+            k_gas: s.k_gas,
+            gamma: s.gamma,
+            viscosity: s.viscosity,
+            surface_tension: s.surface_tension,
+            restitution: s.restitution,
+            friction: s.friction,
+            min_substeps: s.min_substeps,
+            max_substeps: s.max_substeps,
+            gravity,
+            parallel: true,
+        }
+    }
+
+    /// The solver settings part, as the core checks and uses them.
+    pub fn settings(&self) -> SolverSettings {
+        SolverSettings {
+            smoothing_ratio: self.smoothing_ratio,
+            rest_density: self.rest_density,
+            k_gas: self.k_gas,
+            gamma: self.gamma,
+            viscosity: self.viscosity,
+            surface_tension: self.surface_tension,
+            restitution: self.restitution,
+            friction: self.friction,
+            min_substeps: self.min_substeps,
+            max_substeps: self.max_substeps,
+        }
+    }
+}
+
+/// The box the fluid lives in (m). Default: 4 × 3 m from the origin.
+#[derive(Resource, Reflect, Clone, Copy, Debug, PartialEq)]
+#[reflect(Resource)]
+pub struct FluidDomain(pub Rect);
+
+impl Default for FluidDomain {
+    fn default() -> Self {
+        Self(Rect::new(0.0, 0.0, 4.0, 3.0))
+    }
+}
+
+/// A static wall: an axis-aligned rectangle in world metres (zero thickness allowed).
+#[derive(Component, Reflect, Clone, Copy, Debug, PartialEq)]
+#[reflect(Component)]
+pub struct Wall(pub Rect);
+
+/// Every particle, packed: the core's structure-of-arrays store.
+#[derive(Resource, Default, Debug, Deref, DerefMut)]
+pub struct Particles(pub ParticleStore);
+
+/// The neighbour grid, laid over the domain with cells of h.
+#[derive(Resource, Default, Debug)]
+pub struct NeighborGrid {
+    /// The grid.
+    pub hash: SpatialHash,
+    laid_for: Option<(Rect, f32)>,
+}
+
+/// Parameters derived from [`FluidConfig`], refreshed whenever it changes.
+#[derive(Resource, Clone, Copy, Debug)]
+pub struct FluidRuntime {
+    /// WCSPH parameters.
+    pub params: SphParams,
+    /// Wall response.
+    pub response: sim::walls::WallResponse,
+    /// Threads per pass.
+    pub threads: Threads,
+}
+
+/// The walls and domain as the collision stage sees them; rebuilt only when walls change.
+#[derive(Resource, Default, Debug)]
+pub struct WallCollider(pub Option<WallSet>);
+
+/// The current step's substep clock.
+#[derive(Resource, Default, Debug, Deref, DerefMut)]
+pub struct FluidClock(pub SubstepClock);
+
+/// Running totals of the simulation.
+#[derive(Resource, Reflect, Default, Clone, Copy, Debug, PartialEq)]
+#[reflect(Resource)]
+pub struct FluidCounters {
+    /// Simulated time covered (s).
+    pub sim_time: f64,
+    /// Fixed steps taken.
+    pub steps: u64,
+    /// Substeps taken.
+    pub substeps: u64,
+    /// Σ particles over substeps (the work done).
+    pub particle_steps: u64,
+    /// Fixed steps whose substep cap bound (time was dropped there).
+    pub capped_steps: u64,
+    /// Substeps in the last fixed step.
+    pub last_substeps: u32,
+    /// Times the wall collider was rebuilt.
+    pub wall_rebuilds: u64,
+    /// Particles moved out of walls that appeared on top of them.
+    pub relocated: u64,
+}
+
+/// The fluid simulation: resources, the substep schedule and its stages.
+pub struct FluidPlugin;
+
+impl Plugin for FluidPlugin {
+    fn build(&self, app: &mut App) {
+        app.init_resource::<FluidConfig>()
+            .init_resource::<FluidDomain>()
+            .init_resource::<Particles>()
+            .init_resource::<NeighborGrid>()
+            .init_resource::<WallCollider>()
+            .init_resource::<FluidClock>()
+            .init_resource::<FluidCounters>()
+            .insert_resource(runtime(&FluidConfig::default()))
+            .init_schedule(FluidSubstep)
+            .configure_sets(
+                FluidSubstep,
+                (
+                    FluidSystems::BuildHash,
+                    FluidSystems::Density,
+                    FluidSystems::Forces,
+                    FluidSystems::Integrate,
+                    FluidSystems::Collide,
+                )
+                    .chain(),
+            )
+            .add_systems(
+                FluidSubstep,
+                (
+                    build_hash.in_set(FluidSystems::BuildHash),
+                    density.in_set(FluidSystems::Density),
+                    forces.in_set(FluidSystems::Forces),
+                    integrate.in_set(FluidSystems::Integrate),
+                    collide.in_set(FluidSystems::Collide),
+                ),
+            )
+            .add_systems(FixedUpdate, (prepare, sync_walls, run_substeps).chain().in_set(FluidStep));
+    }
+}
+
+fn runtime(config: &FluidConfig) -> FluidRuntime {
+    let settings = config.settings();
+    FluidRuntime {
+        params: settings.sph_params(config.spacing, config.gravity),
+        response: settings.wall_response(),
+        threads: if config.parallel { Threads::Rayon } else { Threads::Single },
+    }
+}
+
+/// Refreshes derived parameters and the grid layout when the config or domain changed.
+fn prepare(
+    config: Res<FluidConfig>,
+    domain: Res<FluidDomain>,
+    mut rt: ResMut<FluidRuntime>,
+    mut grid: ResMut<NeighborGrid>,
+) {
+    if config.is_changed() {
+        *rt = runtime(&config);
+    }
+    let layout = (domain.0, rt.params.h);
+    if grid.laid_for != Some(layout) {
+        grid.hash.configure(to_aabb(domain.0), rt.params.h);
+        grid.laid_for = Some(layout);
+    }
+}
+
+/// Converts a Bevy rectangle to the core's.
+pub fn to_aabb(r: Rect) -> Aabb {
+    Aabb { min: r.min, max: r.max }
+}
+
+/// Rebuilds the collider when walls or the domain changed, and frees particles a new wall covers.
+#[allow(clippy::too_many_arguments)]
+fn sync_walls(
+    walls: Query<&Wall>,
+    changed: Query<(), Changed<Wall>>,
+    mut removed: RemovedComponents<Wall>,
+    domain: Res<FluidDomain>,
+    config: Res<FluidConfig>,
+    mut collider: ResMut<WallCollider>,
+    mut particles: ResMut<Particles>,
+    mut counters: ResMut<FluidCounters>,
+) {
+    let walls_removed = removed.read().count() > 0;
+    let stale =
+        collider.0.is_none() || !changed.is_empty() || walls_removed || domain.is_changed() || config.is_changed();
+    if !stale {
+        return;
+    }
+    let dom = to_aabb(domain.0);
+    let rects = walls.iter().map(|w| to_aabb(w.0)).collect();
+    let h = config.smoothing_ratio * config.spacing;
+    let set = WallSet::new(dom, rects, h, WallSet::default_offset(dom, config.spacing));
+    let mut relocated = 0;
+    for p in particles.pos.iter_mut() {
+        if set.is_blocked(*p) {
+            *p = set.nearest_free(*p);
+            relocated += 1;
+        }
+    }
+    counters.relocated += relocated;
+    counters.wall_rebuilds += 1;
+    collider.0 = Some(set);
+}
+
+/// Runs [`FluidSubstep`] until the fixed step is covered or the substep cap binds.
+fn run_substeps(world: &mut World) {
+    let step = world.resource::<Time<Fixed>>().timestep().as_secs_f32();
+    let (min, max) = {
+        let c = world.resource::<FluidConfig>();
+        (c.min_substeps, c.max_substeps)
+    };
+    world.resource_mut::<FluidClock>().begin(step, min, max);
+    let mut work = 0u64;
+    while world.resource::<FluidClock>().wants_more() {
+        world.run_schedule(FluidSubstep);
+        work += world.resource::<Particles>().len() as u64;
+    }
+    let clock = world.resource::<FluidClock>().0;
+    let mut counters = world.resource_mut::<FluidCounters>();
+    counters.sim_time += f64::from(clock.step - clock.remaining);
+    counters.steps += 1;
+    counters.substeps += u64::from(clock.taken);
+    counters.last_substeps = clock.taken;
+    counters.particle_steps += work;
+    counters.capped_steps += u64::from(clock.capped());
+}
+
+fn build_hash(mut particles: ResMut<Particles>, mut grid: ResMut<NeighborGrid>) {
+    sim::build_hash(&mut particles.0, &mut grid.hash);
+}
+
+fn density(rt: Res<FluidRuntime>, grid: Res<NeighborGrid>, walls: Res<WallCollider>, mut particles: ResMut<Particles>) {
+    sim::wcsph::compute_density(rt.threads, &rt.params, &grid.hash, walls.0.as_ref(), &mut particles.0);
+}
+
+fn forces(
+    mut rt: ResMut<FluidRuntime>,
+    grid: Res<NeighborGrid>,
+    walls: Res<WallCollider>,
+    mut particles: ResMut<Particles>,
+) {
+    let moment = sim::wcsph::compute_forces(rt.threads, &rt.params, &grid.hash, walls.0.as_ref(), &mut particles.0);
+    rt.params.pressure_scale = moment.scale_or(rt.params.pressure_scale);
+}
+
+fn integrate(rt: Res<FluidRuntime>, mut particles: ResMut<Particles>, mut clock: ResMut<FluidClock>) {
+    sim::integrate(rt.threads, &rt.params, &mut particles.0, &mut clock.0);
+}
+
+fn collide(rt: Res<FluidRuntime>, collider: Res<WallCollider>, mut particles: ResMut<Particles>) {
+    if let Some(walls) = &collider.0 {
+        sim::collide(rt.threads, &mut particles.0, walls, rt.response);
+    }
+}
+
+/// Measures the fluid now (densities from the last substep).
+pub fn measure(world: &World) -> Option<FluidStats> {
+    let walls = world.resource::<WallCollider>().0.as_ref()?;
+    let rt = world.resource::<FluidRuntime>();
+    Some(FluidStats::measure(&world.resource::<Particles>().0, walls, rt.params.rest_density, rt.params.mass))
+}

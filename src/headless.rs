@@ -1,0 +1,147 @@
+//! The window-less runner behind `mazeflow headless`: the same plugins as the demo in an App
+//! with `MinimalPlugins`, stepped by hand at a fixed frame time.
+
+use crate::fluid::{FluidConfig, FluidCounters, FluidPlugin, Particles};
+use crate::scene::{ScenePlugin, SceneSources, load_scene};
+use crate::sim::scene::Scene;
+use bevy::prelude::*;
+use bevy::time::TimeUpdateStrategy;
+use serde::Serialize;
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// The frame time the runner requests of the fixed-step loop (s): the demo's 60 Hz.
+pub const FRAME: f64 = 1.0 / 60.0;
+
+/// What to run.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// The scene.
+    pub scene: Scene,
+    /// Simulated seconds to cover.
+    pub seconds: f64,
+    /// Run the passes on rayon's pool.
+    pub parallel: bool,
+    /// Print progress to stderr.
+    pub progress: bool,
+}
+
+/// The end-of-run summary `--json` prints.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    /// Scene name.
+    pub scene: String,
+    /// Particles at the end.
+    pub particles: usize,
+    /// Simulated seconds covered.
+    pub sim_seconds: f64,
+    /// Fixed steps.
+    pub steps: u64,
+    /// Substeps.
+    pub substeps: u64,
+    /// Fixed steps whose substep cap bound.
+    pub capped_steps: u64,
+    /// Wall-clock seconds spent stepping.
+    pub wall_seconds: f64,
+    /// Σ particles over substeps per wall second.
+    pub particle_steps_per_second: f64,
+    /// Mean compression (1).
+    pub mean_density_error: f32,
+    /// Largest compression (1).
+    pub max_density_error: f32,
+    /// Fastest particle (m/s).
+    pub max_speed: f32,
+    /// Kinetic energy (J per metre of depth).
+    pub kinetic_energy: f64,
+    /// Particles inside a wall or outside the domain.
+    pub escaped: usize,
+    /// Particles with a non-finite value.
+    pub nonfinite: usize,
+    /// Rightmost particle x (m): the surge front of a dam break.
+    pub front_x: f32,
+    /// Particles emitted by sources.
+    pub emitted: u64,
+    /// Particles drained by sinks.
+    pub drained: u64,
+}
+
+/// A window-less App with the fluid and scene plugins, each `update()` one 60 Hz frame.
+pub fn create_app() -> App {
+    let mut app = App::new();
+    app.add_plugins((MinimalPlugins, FluidPlugin, ScenePlugin))
+        .insert_resource(Time::<Fixed>::from_seconds(FRAME))
+        .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(FRAME)));
+    app.finish();
+    app.cleanup();
+    // The first update only starts the clocks (zero delta, no fixed step).
+    app.update();
+    app
+}
+
+/// Runs `opts.scene` for `opts.seconds` simulated seconds and returns the app and summary.
+pub fn run(opts: &RunOptions) -> (App, Summary) {
+    let mut app = create_app();
+    load_scene(app.world_mut(), &opts.scene);
+    app.world_mut().resource_mut::<FluidConfig>().parallel = opts.parallel;
+    let start = Instant::now();
+    let mut last_report = start;
+    // Time can stall only if the state diverged (the bound collapses); stop instead of spinning.
+    let max_frames = (opts.seconds / FRAME).ceil() as u64 * 4 + 16;
+    for _ in 0..max_frames {
+        if app.world().resource::<FluidCounters>().sim_time >= opts.seconds - 1e-9 {
+            break;
+        }
+        app.update();
+        if opts.progress && last_report.elapsed() >= Duration::from_secs(1) {
+            last_report = Instant::now();
+            let c = app.world().resource::<FluidCounters>();
+            eprint!("\r  t = {:.3} / {:.3} s, {} substeps", c.sim_time, opts.seconds, c.substeps);
+            let _ = std::io::stderr().flush();
+        }
+    }
+    if opts.progress {
+        eprintln!();
+    }
+    let wall_seconds = start.elapsed().as_secs_f64();
+    let summary = summarize(app.world(), &opts.scene.name, wall_seconds);
+    (app, summary)
+}
+
+/// The summary of a world's fluid after `wall_seconds` of stepping.
+pub fn summarize(world: &World, scene: &str, wall_seconds: f64) -> Summary {
+    let c = *world.resource::<FluidCounters>();
+    let stats = crate::fluid::measure(world).unwrap_or_default();
+    let particles = &world.resource::<Particles>().0;
+    let sources = world.resource::<SceneSources>();
+    Summary {
+        scene: scene.to_string(),
+        particles: particles.len(),
+        sim_seconds: c.sim_time,
+        steps: c.steps,
+        substeps: c.substeps,
+        capped_steps: c.capped_steps,
+        wall_seconds,
+        particle_steps_per_second: if wall_seconds > 0.0 { c.particle_steps as f64 / wall_seconds } else { 0.0 },
+        mean_density_error: stats.mean_density_error,
+        max_density_error: stats.max_density_error,
+        max_speed: stats.max_speed,
+        kinetic_energy: stats.kinetic_energy,
+        escaped: stats.escaped,
+        nonfinite: stats.nonfinite,
+        front_x: particles.pos.iter().map(|p| p.x).fold(f32::NEG_INFINITY, f32::max),
+        emitted: sources.emitted,
+        drained: sources.drained,
+    }
+}
+
+/// Writes the particles as CSV with header `x,y,vx,vy,density`.
+pub fn write_csv(world: &World, path: &PathBuf) -> std::io::Result<()> {
+    let p = &world.resource::<Particles>().0;
+    let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
+    writeln!(out, "x,y,vx,vy,density")?;
+    for i in 0..p.len() {
+        writeln!(out, "{},{},{},{},{}", p.pos[i].x, p.pos[i].y, p.vel[i].x, p.vel[i].y, p.density[i])?;
+    }
+    out.flush()
+}

@@ -1,0 +1,16 @@
+//! mazeflow: water-like SPH fluid poured through procedurally generated mazes.
+//!
+//! | module | what |
+//! |---|---|
+//! | [`sim`] | the Bevy-free core: kernels, spatial hash, WCSPH, walls, scenes |
+//! | [`fluid`] | `FluidPlugin`: the core's stages as Bevy systems in a fixed-step substep loop |
+//! | [`scene`] | `ScenePlugin`: loads a scene into the world, runs its emitters and sinks |
+//! | [`headless`] | the window-less runner behind `mazeflow headless` |
+//! | [`render`] | `RenderPlugin`: camera, wall sprites, particle dots |
+#![warn(missing_docs)]
+
+pub mod fluid;
+pub mod headless;
+pub mod render;
+pub mod scene;
+pub mod sim;

@@ -1,0 +1,63 @@
+//! Axis-aligned rectangles: walls, fluid blocks, emitters, sinks and the domain.
+
+use glam::Vec2;
+use serde::{Deserialize, Serialize};
+
+/// An axis-aligned rectangle in metres; `min == max` on one axis is a zero-thickness wall.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Aabb {
+    /// Lower-left corner (m).
+    pub min: Vec2,
+    /// Upper-right corner (m).
+    pub max: Vec2,
+}
+
+impl Aabb {
+    /// The rectangle spanned by two corners, in any order.
+    pub fn from_corners(a: Vec2, b: Vec2) -> Self {
+        Self { min: a.min(b), max: a.max(b) }
+    }
+
+    /// Width and height (m).
+    pub fn size(&self) -> Vec2 {
+        self.max - self.min
+    }
+
+    /// Area (m²).
+    pub fn area(&self) -> f32 {
+        let s = self.size();
+        s.x * s.y
+    }
+
+    /// Centre point (m).
+    pub fn center(&self) -> Vec2 {
+        (self.min + self.max) * 0.5
+    }
+
+    /// Whether `p` lies in the closed rectangle (on the boundary counts).
+    #[inline]
+    pub fn contains(&self, p: Vec2) -> bool {
+        p.x >= self.min.x && p.x <= self.max.x && p.y >= self.min.y && p.y <= self.max.y
+    }
+
+    /// Whether `p` lies strictly inside.
+    #[inline]
+    pub fn contains_open(&self, p: Vec2) -> bool {
+        p.x > self.min.x && p.x < self.max.x && p.y > self.min.y && p.y < self.max.y
+    }
+
+    /// Whether the closed rectangles share any point.
+    pub fn overlaps(&self, other: &Aabb) -> bool {
+        self.min.x <= other.max.x && other.min.x <= self.max.x && self.min.y <= other.max.y && other.min.y <= self.max.y
+    }
+
+    /// The rectangle grown by `d` on every side.
+    pub fn inflate(&self, d: f32) -> Self {
+        Self { min: self.min - Vec2::splat(d), max: self.max + Vec2::splat(d) }
+    }
+
+    /// Whether both corners are finite and ordered.
+    pub fn is_valid(&self) -> bool {
+        self.min.is_finite() && self.max.is_finite() && self.min.x <= self.max.x && self.min.y <= self.max.y
+    }
+}

@@ -1,0 +1,364 @@
+//! 2D SPH smoothing kernels with support radius `h` (zero for r ≥ h).
+//!
+//! The constants are the 2D normalisations (Müller 2003's are 3D; using those in 2D makes the
+//! density scale with 1/h). Each kernel integrates to 1 over the plane; the tests pin that and
+//! the lattice sums from `docs/sph-reference.md`.
+
+use glam::Vec2;
+use std::f32::consts::PI;
+use std::sync::LazyLock;
+
+/// Pairs closer than this fraction of `h` are treated as coincident by anything that divides by r.
+pub const COINCIDENT_FRACTION: f32 = 1e-9;
+
+/// Precomputed kernel constants for one support radius.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Kernels {
+    /// Support radius h (m).
+    pub h: f32,
+    /// h² (m²), the squared cut-off every pair loop compares against.
+    pub h2: f32,
+    poly6: f32,
+    poly6_grad: f32,
+    poly6_lap: f32,
+    spiky_grad: f32,
+    visc_lap: f32,
+}
+
+impl Kernels {
+    /// Constants for support radius `h` (m). `h` must be positive and finite.
+    pub fn new(h: f32) -> Self {
+        debug_assert!(h > 0.0 && h.is_finite(), "support radius must be positive");
+        let h2 = h * h;
+        let h5 = h2 * h2 * h;
+        let h8 = h5 * h2 * h;
+        Self {
+            h,
+            h2,
+            poly6: 4.0 / (PI * h8),
+            poly6_grad: -24.0 / (PI * h8),
+            poly6_lap: -48.0 / (PI * h8),
+            spiky_grad: -30.0 / (PI * h5),
+            visc_lap: 40.0 / (PI * h5),
+        }
+    }
+
+    /// Poly6 kernel W(r) for squared distance `r2`.
+    #[inline]
+    pub fn poly6(&self, r2: f32) -> f32 {
+        if r2 >= self.h2 {
+            return 0.0;
+        }
+        let d = self.h2 - r2;
+        self.poly6 * d * d * d
+    }
+
+    /// Poly6 gradient ∇W for offset `r = x_i − x_j` (finite and zero at r = 0).
+    #[inline]
+    pub fn poly6_grad(&self, r: Vec2, r2: f32) -> Vec2 {
+        if r2 >= self.h2 {
+            return Vec2::ZERO;
+        }
+        let d = self.h2 - r2;
+        r * (self.poly6_grad * d * d)
+    }
+
+    /// Poly6 Laplacian ∇²W for squared distance `r2`.
+    #[inline]
+    pub fn poly6_lap(&self, r2: f32) -> f32 {
+        if r2 >= self.h2 {
+            return 0.0;
+        }
+        self.poly6_lap * (self.h2 - r2) * (self.h2 - 3.0 * r2)
+    }
+
+    /// Spiky gradient ∇W for offset `r = x_i − x_j` at distance `len`; zero for coincident pairs,
+    /// where the direction is undefined.
+    #[inline]
+    pub fn spiky_grad(&self, r: Vec2, len: f32) -> Vec2 {
+        if len >= self.h || len <= COINCIDENT_FRACTION * self.h {
+            return Vec2::ZERO;
+        }
+        let d = self.h - len;
+        r * (self.spiky_grad * d * d / len)
+    }
+
+    /// The spiky gradient's limit as r → 0 along unit direction `dir` (standing in for r̂): the
+    /// finite push that separates two coincident particles.
+    #[inline]
+    pub fn spiky_grad_limit(&self, dir: Vec2) -> Vec2 {
+        dir * (self.spiky_grad * self.h2)
+    }
+
+    /// Viscosity-kernel Laplacian ∇²W at distance `len`.
+    #[inline]
+    pub fn visc_lap(&self, len: f32) -> f32 {
+        if len >= self.h {
+            return 0.0;
+        }
+        self.visc_lap * (self.h - len)
+    }
+
+    /// Σ_j W(|x_j − x_i|) · dx² over a square lattice of spacing `dx` around one site (self
+    /// included) for kernel `w(r²)`: the density of a lattice of unit-mass-per-area particles.
+    pub fn lattice_sum(&self, dx: f32, w: impl Fn(&Self, f32) -> f32) -> f32 {
+        let n = (self.h / dx).ceil() as i32;
+        let mut sum = 0.0f64;
+        for j in -n..=n {
+            for i in -n..=n {
+                sum += f64::from(w(self, ((i * i + j * j) as f32) * dx * dx));
+            }
+        }
+        (sum * f64::from(dx * dx)) as f32
+    }
+
+    /// [`Kernels::lattice_sum`] of the density kernel (poly6): calibrates the particle mass so a
+    /// freshly filled block starts at the rest density.
+    pub fn lattice_density_sum(&self, dx: f32) -> f32 {
+        self.lattice_sum(dx, Kernels::poly6)
+    }
+}
+
+/// Samples of the wall tables over u = d/h ∈ [0, 1].
+const WALL_TABLE: usize = 256;
+
+/// ∫_u^1 f(t) dt at u = k/WALL_TABLE, by Simpson's rule on each interval, times `scale`.
+fn tail_integral_table(f: impl Fn(f64) -> f64, scale: f64) -> [f32; WALL_TABLE + 1] {
+    let mut table = [0.0f32; WALL_TABLE + 1];
+    let mut acc = 0.0f64;
+    let du = 1.0 / WALL_TABLE as f64;
+    for k in (0..WALL_TABLE).rev() {
+        let (a, b) = (k as f64 * du, (k + 1) as f64 * du);
+        acc += (b - a) / 6.0 * (f(a) + 4.0 * f(0.5 * (a + b)) + f(b));
+        table[k] = (acc * scale) as f32;
+    }
+    table
+}
+
+/// The poly6 kernel's mass on the line at depth y (h = 1): ∫ (4/π)(1 − x² − y²)³ dx over the
+/// chord, which is (128/35π)(1 − y²)^3.5.
+fn poly6_line(y: f64) -> f64 {
+    128.0 / (35.0 * std::f64::consts::PI) * (1.0 - y * y).max(0.0).powf(3.5)
+}
+
+/// Φ(u) = ∫_u^1 poly6_line(y) dy: the share of the density kernel beyond a flat wall at distance
+/// d = u·h (½ at the wall, 0 at h). Dimensionless, so one table serves every h.
+static WALL_FRACTION: LazyLock<[f32; WALL_TABLE + 1]> = LazyLock::new(|| tail_integral_table(poly6_line, 1.0));
+
+/// Λ̂(u) = (40/π) ∫_u^1 [s − y² ln((1 + s)/y)] dy with s = √(1 − y²): the viscosity Laplacian
+/// integrated over the half-plane beyond a wall at distance u·h, in units of 1/h² (20/3 at the
+/// wall). The bracket is the closed-form integral of (1 − r) along a line at depth y.
+static WALL_VISCOSITY: LazyLock<[f32; WALL_TABLE + 1]> = LazyLock::new(|| {
+    let line = |y: f64| {
+        let s = (1.0 - y * y).max(0.0).sqrt();
+        if y <= 0.0 { s } else { s - y * y * ((1.0 + s) / y).ln() }
+    };
+    tail_integral_table(line, 40.0 / std::f64::consts::PI)
+});
+
+/// Linear interpolation in a wall table at distance `d` for support `h` (0 beyond h).
+#[inline]
+fn wall_lookup(table: &[f32; WALL_TABLE + 1], d: f32, h: f32) -> f32 {
+    let u = (d.max(0.0) / h) * WALL_TABLE as f32;
+    if u >= WALL_TABLE as f32 {
+        return 0.0;
+    }
+    let k = u as usize;
+    let t = u - k as f32;
+    table[k] * (1.0 - t) + table[k + 1] * t
+}
+
+impl Kernels {
+    /// Share of the density kernel beyond a flat wall at distance `d` (m): the density a wall
+    /// filled with fluid at rest would lend, as a fraction of ρ₀.
+    #[inline]
+    pub fn wall_fraction(&self, d: f32) -> f32 {
+        wall_lookup(&WALL_FRACTION, d, self.h)
+    }
+
+    /// ∫ ∇²W_visc over the half-plane beyond a flat wall at distance `d` (1/m²): how strongly
+    /// a no-slip wall, taken as fluid at rest, drags a particle through the viscosity term.
+    #[inline]
+    pub fn wall_viscosity(&self, d: f32) -> f32 {
+        wall_lookup(&WALL_VISCOSITY, d, self.h) / self.h2
+    }
+
+    /// −dΦ/dd = poly6_line(d/h)/h at distance `d` (1/m): how fast the wall's share falls off.
+    #[inline]
+    pub fn wall_fraction_slope(&self, d: f32) -> f32 {
+        if d >= self.h {
+            return 0.0;
+        }
+        poly6_line(f64::from(d.max(0.0) / self.h)) as f32 / self.h
+    }
+
+    /// Σ_j V_j (x_j − x_i)·x̂ (∇_i W)·x̂ over a square lattice of spacing `dx`, for the kernel
+    /// gradient `grad(r, |r|)`: how much of a pressure gradient the discrete sum recovers
+    /// (→ 1 as h/dx grows).
+    pub fn lattice_moment(&self, dx: f32, grad: impl Fn(&Self, Vec2, f32) -> Vec2) -> f32 {
+        let n = (self.h / dx).ceil() as i32;
+        let mut sum = 0.0f64;
+        for j in -n..=n {
+            for i in -n..=n {
+                let xj = Vec2::new(i as f32, j as f32) * dx;
+                let g = grad(self, -xj, xj.length());
+                sum += f64::from(xj.x * g.x * dx * dx);
+            }
+        }
+        sum as f32
+    }
+
+    /// [`Kernels::lattice_moment`] of the spiky gradient.
+    pub fn lattice_spiky_moment(&self, dx: f32) -> f32 {
+        self.lattice_moment(dx, Kernels::spiky_grad)
+    }
+
+    /// [`Kernels::lattice_moment`] of the poly6 gradient, the one the pressure force uses.
+    pub fn lattice_poly6_moment(&self, dx: f32) -> f32 {
+        self.lattice_moment(dx, |k, r, len| k.poly6_grad(r, len * len))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Midpoint quadrature of a radial function over the disc r < h: ∫ f(r) 2πr dr.
+    fn radial_integral(h: f32, f: impl Fn(f32) -> f64) -> f64 {
+        let n = 200_000;
+        let dr = f64::from(h) / n as f64;
+        (0..n)
+            .map(|k| {
+                let r = (k as f64 + 0.5) * dr;
+                f(r as f32) * 2.0 * std::f64::consts::PI * r * dr
+            })
+            .sum()
+    }
+
+    #[test]
+    fn poly6_integrates_to_one() {
+        for h in [0.01, 0.5, 3.0] {
+            let k = Kernels::new(h);
+            let i = radial_integral(h, |r| f64::from(k.poly6(r * r)));
+            assert!((i - 1.0).abs() < 1e-6, "h = {h}: ∫W = {i}");
+        }
+    }
+
+    #[test]
+    fn spiky_kernel_integrates_to_one_and_matches_its_gradient() {
+        let h = 0.7f32;
+        let k = Kernels::new(h);
+        // The gradient constant −30/(πh⁵) belongs to the 2D spiky kernel 10/(πh⁵)(h−r)³.
+        let spiky = |r: f32| 10.0 / (PI * h.powi(5)) * (h - r).powi(3);
+        let i = radial_integral(h, |r| f64::from(spiky(r)));
+        assert!((i - 1.0).abs() < 1e-6, "∫W_spiky = {i}");
+        let r = 0.3f32;
+        let eps = 1e-3f32;
+        let fd = (spiky(r + eps) - spiky(r - eps)) / (2.0 * eps);
+        let g = k.spiky_grad(Vec2::new(r, 0.0), r).x;
+        assert!((g - fd).abs() < 1e-3 * fd.abs(), "spiky grad {g} vs {fd}");
+    }
+
+    #[test]
+    fn viscosity_laplacian_reproduces_the_laplacian_of_a_quadratic() {
+        // Müller's viscosity term Σ V_j (f_j − f_i) ∇²W is a Laplacian estimate; the 2D constant
+        // 40/(πh⁵) makes it exact for f = |x|², whose Laplacian is 4, in the continuum limit.
+        let h = 0.4f32;
+        let k = Kernels::new(h);
+        let i = radial_integral(h, |r| f64::from(r * r * k.visc_lap(r)));
+        assert!((i - 4.0).abs() < 1e-5, "continuum: {i}");
+        let dx = h / 8.0;
+        let mut sum = 0.0f64;
+        for j in -8..=8 {
+            for i in -8..=8 {
+                let x = Vec2::new(i as f32, j as f32) * dx;
+                sum += f64::from(x.length_squared() * k.visc_lap(x.length()) * dx * dx);
+            }
+        }
+        assert!((sum - 4.0).abs() < 0.05, "lattice h/dx = 8: {sum}");
+    }
+
+    #[test]
+    fn poly6_derivatives_match_finite_differences() {
+        let k = Kernels::new(1.3);
+        // A wide step: f32 round-off, not truncation, limits the second difference.
+        let (x, y, e) = (0.4f32, -0.25f32, 1e-2f32);
+        let w = |x: f32, y: f32| k.poly6(x * x + y * y);
+        let g = k.poly6_grad(Vec2::new(x, y), x * x + y * y);
+        let fdx = (w(x + e, y) - w(x - e, y)) / (2.0 * e);
+        let fdy = (w(x, y + e) - w(x, y - e)) / (2.0 * e);
+        assert!((g.x - fdx).abs() < 1e-3 * fdx.abs() && (g.y - fdy).abs() < 1e-3 * fdy.abs());
+        let lap = (w(x + e, y) + w(x - e, y) + w(x, y + e) + w(x, y - e) - 4.0 * w(x, y)) / (e * e);
+        let ours = k.poly6_lap(x * x + y * y);
+        assert!((lap - ours).abs() < 1e-2 * ours.abs(), "lap {ours} vs fd {lap}");
+    }
+
+    #[test]
+    fn lattice_sums_match_reference() {
+        // docs/sph-reference.md: Σ V W_poly6 at h/dx = 2, 3, 4 ≈ 1.0146, 1.0023, 1.0005.
+        for (ratio, expected) in [(2.0f32, 1.0146f32), (3.0, 1.0023), (4.0, 1.0005)] {
+            let dx = 0.01;
+            let sum = Kernels::new(ratio * dx).lattice_sum(dx, Kernels::poly6);
+            assert!((sum - expected).abs() < 5e-4, "h/dx = {ratio}: {sum} vs {expected}");
+        }
+    }
+
+    #[test]
+    fn spiky_lattice_moment_matches_reference() {
+        // Σ_j V_j (x_j − x_i) ⊗ ∇_i W_spiky → identity: xx ≈ 0.886, 0.963, 0.985 at h/dx = 2, 3, 4.
+        for (ratio, expected) in [(2.0f32, 0.886f32), (3.0, 0.963), (4.0, 0.985)] {
+            let moment = Kernels::new(ratio).lattice_spiky_moment(1.0);
+            assert!((moment - expected).abs() < 2e-3, "h/dx = {ratio}: {moment} vs {expected}");
+        }
+    }
+
+    #[test]
+    fn wall_fraction_is_half_at_the_wall_and_matches_direct_quadrature() {
+        let h = 0.3f32;
+        let k = Kernels::new(h);
+        assert!((k.wall_fraction(0.0) - 0.5).abs() < 1e-5, "{}", k.wall_fraction(0.0));
+        assert_eq!(k.wall_fraction(h), 0.0);
+        assert_eq!(k.wall_fraction(2.0 * h), 0.0);
+        // Direct 2D quadrature of the kernel beyond the line y = −d.
+        for d in [0.05f32, 0.12, 0.25] {
+            let n = 600;
+            let step = 2.0 * h / n as f32;
+            let mut sum = 0.0f64;
+            for iy in 0..n {
+                let y = -h + (iy as f32 + 0.5) * step;
+                if y >= -d {
+                    continue;
+                }
+                for ix in 0..n {
+                    let x = -h + (ix as f32 + 0.5) * step;
+                    sum += f64::from(k.poly6(x * x + y * y) * step * step);
+                }
+            }
+            assert!((k.wall_fraction(d) - sum as f32).abs() < 2e-3, "d = {d}: {} vs {sum}", k.wall_fraction(d));
+            // The slope is the derivative of the fraction.
+            let e = 1e-3;
+            let fd = (k.wall_fraction(d - e) - k.wall_fraction(d + e)) / (2.0 * e);
+            assert!((fd - k.wall_fraction_slope(d)).abs() < 1e-2 * k.wall_fraction_slope(d), "slope at {d}");
+        }
+    }
+
+    #[test]
+    fn gradients_are_finite_and_zero_at_the_origin() {
+        let k = Kernels::new(0.05);
+        assert_eq!(k.spiky_grad(Vec2::ZERO, 0.0), Vec2::ZERO);
+        assert_eq!(k.poly6_grad(Vec2::ZERO, 0.0), Vec2::ZERO);
+        assert!(k.poly6_lap(0.0).is_finite() && k.visc_lap(0.0).is_finite());
+        let tiny = Vec2::splat(1e-30);
+        assert!(k.spiky_grad(tiny, tiny.length()).is_finite());
+    }
+
+    #[test]
+    fn kernels_vanish_outside_support() {
+        let k = Kernels::new(0.1);
+        assert_eq!(k.poly6(k.h2), 0.0);
+        assert_eq!(k.spiky_grad(Vec2::new(0.1, 0.0), 0.1), Vec2::ZERO);
+        assert_eq!(k.visc_lap(0.2), 0.0);
+        assert_eq!(k.poly6_lap(2.0 * k.h2), 0.0);
+        assert!(k.poly6(0.99 * k.h2) > 0.0);
+    }
+}

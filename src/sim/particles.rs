@@ -1,0 +1,134 @@
+//! The packed particle store: one array per attribute (structure of arrays).
+
+use glam::Vec2;
+
+/// Every particle's state, one `Vec` per attribute, all of equal length.
+///
+/// `prev` and `acc` are dead between collision and the next force pass, so the per-substep
+/// reorder by cell uses them as scratch: the store holds 48 bytes per particle and nothing else.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ParticleStore {
+    /// Position (m).
+    pub pos: Vec<Vec2>,
+    /// Velocity (m/s).
+    pub vel: Vec<Vec2>,
+    /// Position before the last integration (m): the start of the swept-collision segment.
+    pub prev: Vec<Vec2>,
+    /// Acceleration from the last force pass (m/s²).
+    pub acc: Vec<Vec2>,
+    /// Density from the last density pass (kg/m³).
+    pub density: Vec<f32>,
+    /// Pressure from the last density pass (Pa).
+    pub pressure: Vec<f32>,
+}
+
+impl ParticleStore {
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    /// Whether there are no particles.
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+
+    /// Adds a particle at `pos` moving at `vel`, with density and pressure unset (zero).
+    pub fn push(&mut self, pos: Vec2, vel: Vec2) {
+        self.pos.push(pos);
+        self.vel.push(vel);
+        self.prev.push(pos);
+        self.acc.push(Vec2::ZERO);
+        self.density.push(0.0);
+        self.pressure.push(0.0);
+    }
+
+    /// Removes every particle for which `remove(pos)` is true and returns how many went.
+    pub fn remove_where(&mut self, mut remove: impl FnMut(Vec2) -> bool) -> usize {
+        let mut i = 0;
+        let mut removed = 0;
+        while i < self.len() {
+            if remove(self.pos[i]) {
+                self.swap_remove(i);
+                removed += 1;
+            } else {
+                i += 1;
+            }
+        }
+        removed
+    }
+
+    fn swap_remove(&mut self, i: usize) {
+        self.pos.swap_remove(i);
+        self.vel.swap_remove(i);
+        self.prev.swap_remove(i);
+        self.acc.swap_remove(i);
+        self.density.swap_remove(i);
+        self.pressure.swap_remove(i);
+    }
+
+    /// Removes every particle.
+    pub fn clear(&mut self) {
+        self.pos.clear();
+        self.vel.clear();
+        self.prev.clear();
+        self.acc.clear();
+        self.density.clear();
+        self.pressure.clear();
+    }
+
+    /// Reorders position and velocity so slot `k` holds old particle `order[k]`; the other
+    /// attributes are recomputed every substep and are left as scratch.
+    pub fn reorder(&mut self, order: &[u32]) {
+        debug_assert_eq!(order.len(), self.len());
+        for (dst, &src) in self.prev.iter_mut().zip(order) {
+            *dst = self.pos[src as usize];
+        }
+        std::mem::swap(&mut self.pos, &mut self.prev);
+        for (dst, &src) in self.acc.iter_mut().zip(order) {
+            *dst = self.vel[src as usize];
+        }
+        std::mem::swap(&mut self.vel, &mut self.acc);
+    }
+
+    /// Bytes the store holds per particle (by element size, not spare capacity).
+    pub const BYTES_PER_PARTICLE: usize = 4 * std::mem::size_of::<Vec2>() + 2 * std::mem::size_of::<f32>();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reorder_permutes_state_and_keeps_it_whole() {
+        let mut s = ParticleStore::default();
+        for i in 0..5 {
+            s.push(Vec2::splat(i as f32), Vec2::new(0.0, i as f32));
+        }
+        s.reorder(&[4, 2, 0, 1, 3]);
+        let xs: Vec<f32> = s.pos.iter().map(|p| p.x).collect();
+        let vs: Vec<f32> = s.vel.iter().map(|v| v.y).collect();
+        assert_eq!(xs, [4.0, 2.0, 0.0, 1.0, 3.0]);
+        assert_eq!(vs, xs);
+        assert_eq!(s.prev.len(), 5);
+        assert_eq!(s.acc.len(), 5);
+    }
+
+    #[test]
+    fn remove_where_counts_what_it_removes() {
+        let mut s = ParticleStore::default();
+        for i in 0..10 {
+            s.push(Vec2::new(i as f32, 0.0), Vec2::ZERO);
+        }
+        assert_eq!(s.remove_where(|p| p.x >= 7.0), 3);
+        assert_eq!(s.len(), 7);
+        assert!(s.pos.iter().all(|p| p.x < 7.0));
+        assert_eq!(s.density.len(), 7);
+    }
+
+    #[test]
+    fn store_fits_the_memory_budget() {
+        // Issue 2: no more than 64 bytes per particle in the store.
+        assert!(ParticleStore::BYTES_PER_PARTICLE <= 64);
+    }
+}

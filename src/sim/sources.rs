@@ -1,0 +1,85 @@
+//! Emitters and sinks: where particles enter and leave a scene, always counted.
+
+use super::geom::Aabb;
+use super::particles::ParticleStore;
+use super::scene::Emitter;
+use super::walls::WallSet;
+use glam::Vec2;
+
+/// An emitter with its running state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EmitterState {
+    /// What the scene asked for.
+    pub emitter: Emitter,
+    /// Fractional particles owed from earlier steps.
+    owed: f32,
+    /// Next lattice site to fill (cycles).
+    next: usize,
+}
+
+impl EmitterState {
+    /// A fresh emitter.
+    pub fn new(emitter: Emitter) -> Self {
+        Self { emitter, owed: 0.0, next: 0 }
+    }
+
+    /// Emits the particles due after `dt` seconds onto the area's lattice at `spacing`, cycling
+    /// through its sites and skipping blocked ones; returns how many were added.
+    pub fn emit(&mut self, dt: f32, spacing: f32, store: &mut ParticleStore, walls: &WallSet) -> usize {
+        self.owed += self.emitter.rate * dt.max(0.0);
+        let due = self.owed.floor();
+        self.owed -= due;
+        let area = self.emitter.area;
+        let nx = ((area.size().x / spacing).floor() as usize).max(1);
+        let ny = ((area.size().y / spacing).floor() as usize).max(1);
+        let sites = nx * ny;
+        let mut added = 0;
+        let mut tried = 0;
+        while added < due as usize && tried < sites * 2 {
+            let k = self.next % sites;
+            self.next = self.next.wrapping_add(1);
+            tried += 1;
+            // Offset alternate rows by half a spacing so streams do not stack in columns.
+            let shift = if (k / nx) % 2 == 1 { 0.25 } else { -0.25 };
+            let p = area.min + Vec2::new(((k % nx) as f32 + 0.5 + shift) * spacing, ((k / nx) as f32 + 0.5) * spacing);
+            let p = p.clamp(area.min, area.max);
+            if !walls.is_blocked(p) {
+                store.push(p, self.emitter.velocity);
+                added += 1;
+            }
+        }
+        added
+    }
+}
+
+/// Removes the particles inside any of `sinks` and returns how many went.
+pub fn drain(store: &mut ParticleStore, sinks: &[Aabb]) -> usize {
+    if sinks.is_empty() {
+        return 0;
+    }
+    store.remove_where(|p| sinks.iter().any(|s| s.contains(p)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn emitter_honours_its_rate_and_drain_counts() {
+        let domain = Aabb::from_corners(Vec2::ZERO, Vec2::splat(1.0));
+        let walls = WallSet::new(domain, vec![], 0.05, 1e-5);
+        let area = Aabb::from_corners(Vec2::new(0.4, 0.8), Vec2::new(0.6, 0.9));
+        let mut e = EmitterState::new(Emitter { area, rate: 1000.0, velocity: Vec2::new(0.0, -1.0) });
+        let mut store = ParticleStore::default();
+        let mut total = 0;
+        for _ in 0..60 {
+            total += e.emit(1.0 / 60.0, 0.02, &mut store, &walls);
+        }
+        assert!((999..=1000).contains(&total), "{total}");
+        assert_eq!(store.len(), total);
+        assert!(store.pos.iter().all(|&p| area.contains(p)));
+        let drained = drain(&mut store, &[Aabb::from_corners(Vec2::ZERO, Vec2::new(0.5, 1.0))]);
+        assert_eq!(drained + store.len(), total);
+        assert!(drained > 0);
+    }
+}

@@ -1,0 +1,431 @@
+//! Weakly compressible SPH as the seed lays it out: density (self term included), Tait
+//! pressure clamped at 0, symmetric pressure force, viscosity-kernel viscosity, colour-field
+//! surface tension, then symplectic Euler ("leap-frog" in the seed). Two departures, both
+//! measured on the dam break (see the README's accuracy section):
+//!
+//! - The pressure force is the seed's equation −Σ m_i m_j (p_i/ρ_i² + p_j/ρ_j²) ∇W rather than
+//!   its pseudocode line 9, −V_i V_j (P_i + P_j)/2 ∇W: with the ½ the pressure gradient comes out
+//!   at half its value (Σ_j V_j P_i ∇W ≈ 0), so a tank at rest would carry twice ρ₀ g d.
+//! - Its ∇W is the gradient of the density kernel (poly6), not the spiky kernel. Only then is the
+//!   force the exact gradient of the fluid's compression energy Σ m e(ρ_i): with the seed's mix
+//!   the scheme creates energy, and at low viscosity a dam break boils (kinetic energy 9× the
+//!   potential energy released, particles at 45 m/s). Coincident particles, where every kernel
+//!   gradient vanishes, are pushed apart along the spiky gradient's finite limit instead.
+//!
+//! Walls take part as fluid at rest filling the space behind them (their kernel share comes
+//! from [`crate::sim::walls::WallSet::boundary_terms`]): they lend density, push back with the
+//! particle's pressure and, through the viscosity term, hold the fluid with a no-slip drag.
+//! Swept collision stays the hard guarantee that nothing crosses them.
+//!
+//! Each pass is a chunk kernel (`*_chunk`) over a contiguous slot range, so a single thread,
+//! rayon or Bevy's task pool can drive it with the same per-particle arithmetic and order: the
+//! parallel result is identical to the single-threaded one, bit for bit.
+
+use super::grid::SpatialHash;
+use super::kernels::{COINCIDENT_FRACTION, Kernels};
+use super::particles::ParticleStore;
+use super::walls::WallSet;
+use glam::Vec2;
+use rayon::prelude::*;
+
+/// Particles per parallel work item: large enough to amortise scheduling, small enough to balance.
+pub const CHUNK: usize = 512;
+
+/// Threads a pass runs on.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Threads {
+    /// One thread, in slot order.
+    Single,
+    /// rayon's global pool.
+    #[default]
+    Rayon,
+}
+
+/// Physical parameters of a WCSPH step, in SI units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SphParams {
+    /// Kernel support radius h (m).
+    pub h: f32,
+    /// Mass of one particle (kg, per metre of depth).
+    pub mass: f32,
+    /// Rest density ρ₀ (kg/m³).
+    pub rest_density: f32,
+    /// Tait stiffness k_gas = B (Pa).
+    pub k_gas: f32,
+    /// Tait exponent γ (1).
+    pub gamma: f32,
+    /// Dynamic viscosity μ (Pa·s).
+    pub viscosity: f32,
+    /// Surface tension σ (N/m).
+    pub surface_tension: f32,
+    /// Gravity (m/s²).
+    pub gravity: Vec2,
+    /// Factor on the pressure force, 1/M̄: the discrete sum recovers M̄ of a pressure gradient,
+    /// with M̄ the mean moment ½ Σ V_j (x_j − x_i)·∇W of interior particles. It starts at the
+    /// lattice value and follows the measured one (see [`GradientMoment`]): flowing water sits
+    /// near the lattice's 1.01, a settled tank packs to about 1.2, which would otherwise leave
+    /// its pressure 20 % under ρ₀ g d. One global factor keeps momentum conserved.
+    pub pressure_scale: f32,
+}
+
+impl SphParams {
+    /// Speed of sound c_s = √(γB/ρ₀) (m/s) of the Tait law at rest.
+    pub fn sound_speed(&self) -> f32 {
+        self.sound_speed_at(self.rest_density)
+    }
+
+    /// Speed of sound at density `rho` (m/s): c² = dp/dρ · pressure_scale = γB/ρ₀ (ρ/ρ₀)^(γ−1),
+    /// scaled as the pressure force is. The Tait law stiffens fast (γ = 7: 2× at 28 %
+    /// compression), so the time step must follow the densest particle, not the rest value.
+    pub fn sound_speed_at(&self, rho: f32) -> f32 {
+        let ratio = (rho / self.rest_density).max(1.0);
+        (self.gamma * self.k_gas / self.rest_density * ratio.powf(self.gamma - 1.0) * self.pressure_scale)
+            .max(0.0)
+            .sqrt()
+    }
+
+    /// Tait pressure k_gas((ρ/ρ₀)^γ − 1), clamped at 0 so free surfaces do not clump.
+    #[inline]
+    pub fn pressure(&self, density: f32) -> f32 {
+        let ratio = density / self.rest_density;
+        let pow = if self.gamma == 7.0 {
+            let r2 = ratio * ratio;
+            r2 * r2 * r2 * ratio
+        } else {
+            ratio.powf(self.gamma)
+        };
+        (self.k_gas * (pow - 1.0)).max(0.0)
+    }
+}
+
+/// Runs `f(first_slot, chunk)` over chunks of `a` and returns the results in chunk order, so
+/// anything summed from them is summed in the same order on any number of threads.
+pub fn map_chunks<A: Send, R: Send>(threads: Threads, a: &mut [A], f: impl Fn(usize, &mut [A]) -> R + Sync) -> Vec<R> {
+    match threads {
+        Threads::Single => a.chunks_mut(CHUNK).enumerate().map(|(c, a)| f(c * CHUNK, a)).collect(),
+        Threads::Rayon => a.par_chunks_mut(CHUNK).enumerate().map(|(c, a)| f(c * CHUNK, a)).collect(),
+    }
+}
+
+/// The pressure-gradient moment measured over interior particles (compressed, no wall within h).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GradientMoment {
+    /// Σ of ½ Σ_j V_j (x_j − x_i)·∇W over the counted particles.
+    pub sum: f64,
+    /// Particles counted.
+    pub count: u32,
+}
+
+impl GradientMoment {
+    /// 1/M̄ clamped to a sane band, or `fallback` when no particle counted.
+    pub fn scale_or(&self, fallback: f32) -> f32 {
+        if self.count == 0 {
+            return fallback;
+        }
+        (self.count as f64 / self.sum).clamp(0.5, 2.0) as f32
+    }
+
+    fn add(self, other: Self) -> Self {
+        Self { sum: self.sum + other.sum, count: self.count + other.count }
+    }
+}
+
+/// Runs `f(first_slot, a_chunk, b_chunk)` over matching chunks of two equal-length slices.
+pub fn for_chunks2<A: Send, B: Send>(
+    threads: Threads,
+    a: &mut [A],
+    b: &mut [B],
+    f: impl Fn(usize, &mut [A], &mut [B]) + Sync,
+) {
+    debug_assert_eq!(a.len(), b.len());
+    match threads {
+        Threads::Single => {
+            a.chunks_mut(CHUNK).zip(b.chunks_mut(CHUNK)).enumerate().for_each(|(c, (a, b))| f(c * CHUNK, a, b))
+        }
+        Threads::Rayon => {
+            a.par_chunks_mut(CHUNK).zip(b.par_chunks_mut(CHUNK)).enumerate().for_each(|(c, (a, b))| f(c * CHUNK, a, b))
+        }
+    }
+}
+
+/// Density and pressure of the particles in slots `start..start + density.len()`. With `walls`,
+/// the walls lend the density of the kernel share they hide (fluid at rest behind them), so
+/// particles near a wall are not under-dense and do not pile up against it.
+#[allow(clippy::too_many_arguments)]
+pub fn density_chunk(
+    params: &SphParams,
+    kernels: &Kernels,
+    hash: &SpatialHash,
+    walls: Option<&WallSet>,
+    pos: &[Vec2],
+    start: usize,
+    density: &mut [f32],
+    pressure: &mut [f32],
+) {
+    for (k, (rho, p)) in density.iter_mut().zip(pressure.iter_mut()).enumerate() {
+        let xi = pos[start + k];
+        let mut sum = 0.0;
+        // The self term is included through the loop (j = i at r = 0).
+        for range in hash.neighbor_ranges(xi) {
+            for &xj in &pos[range] {
+                sum += kernels.poly6((xi - xj).length_squared());
+            }
+        }
+        let wall = walls.map_or(0.0, |w| w.boundary_terms(xi, kernels).share);
+        *rho = params.mass * sum + params.rest_density * wall;
+        *p = params.pressure(*rho);
+    }
+}
+
+/// Accelerations of the particles in slots `start..start + acc.len()`.
+///
+/// `VISCOUS` and `TENSION` switch the viscosity and surface-tension terms at compile time, so a
+/// force whose coefficient is zero costs nothing per pair.
+#[allow(clippy::too_many_arguments)]
+pub fn force_chunk<const VISCOUS: bool, const TENSION: bool>(
+    params: &SphParams,
+    kernels: &Kernels,
+    hash: &SpatialHash,
+    walls: Option<&WallSet>,
+    store: (&[Vec2], &[Vec2], &[f32], &[f32]),
+    start: usize,
+    acc: &mut [Vec2],
+) -> GradientMoment {
+    let (pos, vel, density, pressure) = store;
+    let mut moment = GradientMoment::default();
+    let m = params.mass;
+    let coincident = COINCIDENT_FRACTION * kernels.h;
+    // Guard the colour-field normal: normalise only above 1 % of its natural scale 1/h.
+    let normal_threshold = 0.01 / kernels.h;
+    for (k, a) in acc.iter_mut().enumerate() {
+        let i = start + k;
+        let (xi, vi, rho_i) = (pos[i], vel[i], density[i]);
+        // Densities include the self term, so ρ ≥ m W(0) > 0 and every 1/ρ here is safe.
+        let p_over_rho2 = pressure[i] / (rho_i * rho_i);
+        let mut f_press = Vec2::ZERO;
+        let mut f_visc = Vec2::ZERO;
+        let mut grad_c = Vec2::ZERO;
+        let mut lap_c = 0.0;
+        let mut trace = 0.0;
+        for range in hash.neighbor_ranges(xi) {
+            let first = range.start;
+            for (off, &xj) in pos[range].iter().enumerate() {
+                let r = xi - xj;
+                let r2 = r.length_squared();
+                if r2 >= kernels.h2 {
+                    continue;
+                }
+                let j = first + off;
+                let inv_rho_j = 1.0 / density[j];
+                let len = r2.sqrt();
+                // Coincident distinct particles get an antisymmetric direction so they separate
+                // instead of sticking together forever; the pair force stays finite.
+                let grad = if len > coincident {
+                    kernels.poly6_grad(r, r2)
+                } else if i != j {
+                    kernels.spiky_grad_limit(if i < j { -Vec2::X } else { Vec2::X })
+                } else {
+                    Vec2::ZERO
+                };
+                f_press -= grad * (p_over_rho2 + pressure[j] * inv_rho_j * inv_rho_j);
+                trace -= r.dot(grad) * inv_rho_j;
+                if VISCOUS {
+                    f_visc += (vel[j] - vi) * (kernels.visc_lap(len) * inv_rho_j);
+                }
+                if TENSION {
+                    grad_c += kernels.poly6_grad(r, r2) * inv_rho_j;
+                    lap_c += kernels.poly6_lap(r2) * inv_rho_j;
+                }
+            }
+        }
+        let inv_rho = 1.0 / rho_i;
+        let mut total = params.gravity + f_press * (m * params.pressure_scale);
+        let b = walls.map(|w| w.boundary_terms(xi, kernels)).unwrap_or_default();
+        if rho_i >= params.rest_density && b.share == 0.0 {
+            moment.sum += f64::from(0.5 * m * trace);
+            moment.count += 1;
+        }
+        if walls.is_some() {
+            // The wall's part of −∂E/∂x_i: the density it lends, ρ₀ Φ(d), changes with distance,
+            // so a = −(p_i/ρ_i²) ρ₀ ∇Φ, scaled as the particle forces are.
+            total += b.push * (params.rest_density * p_over_rho2 * params.pressure_scale);
+            if VISCOUS {
+                // The seed's viscosity term against wall fluid at rest: (μ/ρ_i)(0 − v_i) Λ(d).
+                total -= vi * (params.viscosity * b.drag * inv_rho);
+            }
+        }
+        if VISCOUS {
+            total += f_visc * (params.viscosity * m * inv_rho);
+        }
+        if TENSION {
+            let grad_c = grad_c * m;
+            let len = grad_c.length();
+            if len > normal_threshold {
+                // Seed line 14 as an acceleration: −σ ∇²C n̂ / ρ.
+                total -= grad_c / len * (params.surface_tension * m * lap_c * inv_rho);
+            }
+        }
+        *a = total;
+    }
+    moment
+}
+
+/// The density pass over the whole store.
+pub fn compute_density(
+    threads: Threads,
+    params: &SphParams,
+    hash: &SpatialHash,
+    walls: Option<&WallSet>,
+    store: &mut ParticleStore,
+) {
+    let kernels = Kernels::new(params.h);
+    let pos = &store.pos;
+    for_chunks2(threads, &mut store.density, &mut store.pressure, |start, d, p| {
+        density_chunk(params, &kernels, hash, walls, pos, start, d, p)
+    });
+}
+
+/// The force pass over the whole store: writes `acc` and returns the gradient moment measured
+/// on the way, for the next substep's `pressure_scale`.
+pub fn compute_forces(
+    threads: Threads,
+    params: &SphParams,
+    hash: &SpatialHash,
+    walls: Option<&WallSet>,
+    store: &mut ParticleStore,
+) -> GradientMoment {
+    let kernels = Kernels::new(params.h);
+    let ParticleStore { pos, vel, acc, density, pressure, .. } = store;
+    let view = (&pos[..], &vel[..], &density[..], &pressure[..]);
+    let viscous = params.viscosity > 0.0;
+    let tension = params.surface_tension > 0.0;
+    type Chunk = fn(
+        &SphParams,
+        &Kernels,
+        &SpatialHash,
+        Option<&WallSet>,
+        (&[Vec2], &[Vec2], &[f32], &[f32]),
+        usize,
+        &mut [Vec2],
+    ) -> GradientMoment;
+    let mut run = |f: Chunk| {
+        map_chunks(threads, &mut acc[..], |start, a| f(params, &kernels, hash, walls, view, start, a))
+            .into_iter()
+            .fold(GradientMoment::default(), GradientMoment::add)
+    };
+    match (viscous, tension) {
+        (false, false) => run(force_chunk::<false, false>),
+        (true, false) => run(force_chunk::<true, false>),
+        (false, true) => run(force_chunk::<false, true>),
+        (true, true) => run(force_chunk::<true, true>),
+    }
+}
+
+/// Symplectic Euler: v += Δt a, then x += Δt v; the old position is kept for collision.
+pub fn integrate(threads: Threads, store: &mut ParticleStore, dt: f32) {
+    let ParticleStore { pos, vel, prev, acc, .. } = store;
+    prev.copy_from_slice(pos);
+    let acc = &acc[..];
+    for_chunks2(threads, &mut pos[..], &mut vel[..], |start, x, v| {
+        for (k, (x, v)) in x.iter_mut().zip(v.iter_mut()).enumerate() {
+            *v += acc[start + k] * dt;
+            *x += *v * dt;
+        }
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::geom::Aabb;
+
+    fn params(h: f32) -> SphParams {
+        SphParams {
+            h,
+            mass: 1.0,
+            rest_density: 1000.0,
+            k_gas: 1e5,
+            gamma: 7.0,
+            viscosity: 0.0,
+            surface_tension: 0.0,
+            gravity: Vec2::ZERO,
+            pressure_scale: 1.0,
+        }
+    }
+
+    fn prepared(points: &[Vec2], params: &SphParams) -> (ParticleStore, SpatialHash) {
+        let mut store = ParticleStore::default();
+        for &p in points {
+            store.push(p, Vec2::ZERO);
+        }
+        let mut hash = SpatialHash::new(Aabb::from_corners(Vec2::splat(-1.0), Vec2::splat(1.0)), params.h);
+        hash.build(&store.pos);
+        store.reorder(&hash.order().to_vec());
+        (store, hash)
+    }
+
+    #[test]
+    fn two_particles_with_positive_pressure_repel() {
+        let h = 0.1;
+        let mut p = params(h);
+        // Mass large enough that the pair is compressed above ρ₀, so both pressures are positive.
+        p.mass = 1000.0 / Kernels::new(h).poly6(0.0) * 0.8;
+        let (mut store, hash) = prepared(&[Vec2::ZERO, Vec2::new(h / 2.0, 0.0)], &p);
+        compute_density(Threads::Single, &p, &hash, None, &mut store);
+        assert!(store.pressure.iter().all(|&p| p > 0.0), "pressures {:?}", store.pressure);
+        let _ = compute_forces(Threads::Single, &p, &hash, None, &mut store);
+        let (left, right) = if store.pos[0].x < store.pos[1].x { (0, 1) } else { (1, 0) };
+        assert!(store.acc[left].x < 0.0 && store.acc[right].x > 0.0, "acc {:?}", store.acc);
+        assert!((store.acc[0] + store.acc[1]).length() < 1e-3 * store.acc[0].length(), "momentum is conserved");
+    }
+
+    #[test]
+    fn coincident_particles_get_finite_opposite_forces() {
+        let h = 0.1;
+        // Heavy enough that the pair sits above ρ₀, so it has pressure to separate with.
+        let p = SphParams { mass: 1000.0 / Kernels::new(h).poly6(0.0) * 0.8, ..params(h) };
+        let (mut store, hash) = prepared(&[Vec2::ZERO, Vec2::ZERO], &p);
+        compute_density(Threads::Single, &p, &hash, None, &mut store);
+        let _ = compute_forces(Threads::Single, &p, &hash, None, &mut store);
+        assert!(store.acc.iter().all(|a| a.is_finite()));
+        assert!(store.acc[0].x * store.acc[1].x < 0.0, "they separate: {:?}", store.acc);
+    }
+
+    #[test]
+    fn isolated_particle_has_self_density_and_only_gravity() {
+        let p = SphParams { gravity: Vec2::new(0.0, -9.81), surface_tension: 0.07, viscosity: 1.0, ..params(0.1) };
+        let (mut store, hash) = prepared(&[Vec2::new(0.3, 0.2)], &p);
+        compute_density(Threads::Single, &p, &hash, None, &mut store);
+        assert_eq!(store.density[0], p.mass * Kernels::new(p.h).poly6(0.0));
+        let _ = compute_forces(Threads::Single, &p, &hash, None, &mut store);
+        assert_eq!(store.acc[0], p.gravity);
+    }
+
+    #[test]
+    fn gradient_moment_of_a_lattice_matches_the_kernel_value() {
+        let h = 0.1;
+        let dx = h / 2.0;
+        let mut p = params(h);
+        p.mass = 1000.0 * dx * dx / Kernels::new(h).lattice_density_sum(dx);
+        // A compressed lattice block: the centre particles count as interior.
+        let pts: Vec<Vec2> =
+            (0..15).flat_map(|j| (0..15).map(move |i| Vec2::new(i as f32, j as f32) * dx * 0.99 - 0.35)).collect();
+        let (mut store, hash) = prepared(&pts, &p);
+        compute_density(Threads::Single, &p, &hash, None, &mut store);
+        let m = compute_forces(Threads::Single, &p, &hash, None, &mut store);
+        assert!(m.count > 50, "{m:?}");
+        let expected = Kernels::new(h).lattice_poly6_moment(dx * 0.99) * (dx * dx) / (dx * dx * 0.99 * 0.99);
+        let measured = (m.sum / f64::from(m.count)) as f32;
+        assert!((measured - expected).abs() < 0.03 * expected, "{measured} vs {expected}");
+        assert!(GradientMoment::default().scale_or(0.9) == 0.9);
+    }
+
+    #[test]
+    fn pressure_is_clamped_at_zero_and_zero_at_rest() {
+        let p = params(0.1);
+        assert_eq!(p.pressure(500.0), 0.0);
+        assert!(p.pressure(1000.0).abs() < 1e-6 * p.k_gas);
+        let q = SphParams { gamma: 1.5, ..p };
+        assert!((q.pressure(1100.0) - 1e5 * (1.1f32.powf(1.5) - 1.0)).abs() < 1.0);
+    }
+}

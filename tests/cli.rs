@@ -1,0 +1,111 @@
+//! The `mazeflow` binary as a script would drive it: summaries, dumps and bad input.
+
+use std::process::{Command, Output};
+
+fn mazeflow(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mazeflow")).args(args).output().expect("run mazeflow")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn headless_json_summary_has_every_field() {
+    let dir = std::env::temp_dir().join(format!("mazeflow-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("dump.csv");
+    let o = mazeflow(&[
+        "headless",
+        "--scene",
+        "dam-break",
+        "--seconds",
+        "0.1",
+        "--particles",
+        "500",
+        "--json",
+        "--dump",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stdout = String::from_utf8(o.stdout).unwrap();
+    let last = stdout.lines().last().expect("a JSON line");
+    let v: serde_json::Value = serde_json::from_str(last).unwrap();
+    for key in [
+        "scene",
+        "particles",
+        "sim_seconds",
+        "steps",
+        "substeps",
+        "wall_seconds",
+        "particle_steps_per_second",
+        "mean_density_error",
+        "max_density_error",
+        "max_speed",
+        "kinetic_energy",
+        "escaped",
+        "nonfinite",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key} in {last}");
+    }
+    assert_eq!(v["scene"], "dam-break");
+    assert_eq!(v["escaped"], 0);
+    assert_eq!(v["nonfinite"], 0);
+    assert!(v["sim_seconds"].as_f64().unwrap() >= 0.1 - 1e-6);
+    let n = v["particles"].as_u64().unwrap() as usize;
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("x,y,vx,vy,density"));
+    assert_eq!(lines.count(), n);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Bad input gets exactly one line on stderr and exit code 2.
+fn assert_one_line_error(args: &[&str], needle: &str) {
+    let o = mazeflow(args);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: one line, got {err:?}");
+    assert!(err.contains(needle), "{args:?}: expected '{needle}' in {err:?}");
+    assert!(!err.contains("panicked"), "{args:?}: {err}");
+}
+
+#[test]
+fn bad_input_gets_one_clear_line_and_exit_code_2() {
+    let dir = std::env::temp_dir().join(format!("mazeflow-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let write = |name: &str, text: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let parse =
+        write("parse.ron", "(\n  name: \"x\",\n  domain: (min: (0.0, 0.0), max: (1.0, 1.0)),\n  spacing: ,\n)\n");
+    let zero = write("zero.ron", "(name: \"z\", domain: (min: (0.0, 0.0), max: (1.0, 1.0)), spacing: 0.0)");
+    let neg_density = write(
+        "rho.ron",
+        "(name: \"r\", domain: (min: (0.0, 0.0), max: (1.0, 1.0)), spacing: 0.05, solver: (rest_density: -1.0))",
+    );
+    let outside = write(
+        "wall.ron",
+        "(name: \"w\", domain: (min: (0.0, 0.0), max: (1.0, 1.0)), spacing: 0.05, walls: [(min: (0.5, 0.5), max: (3.0, 0.6))])",
+    );
+    let nan_h = write(
+        "h.ron",
+        "(name: \"h\", domain: (min: (0.0, 0.0), max: (1.0, 1.0)), spacing: 0.05, solver: (smoothing_ratio: NaN))",
+    );
+    assert_one_line_error(&["headless", "--scene", "no-such-scene"], "unknown scene");
+    assert_one_line_error(&["headless", "--scene", dir.to_str().unwrap()], "cannot read");
+    assert_one_line_error(&["headless", "--scene", &parse], "parse.ron:4:");
+    assert_one_line_error(&["headless", "--scene", &zero], "spacing");
+    assert_one_line_error(&["headless", "--scene", &neg_density], "rest_density");
+    assert_one_line_error(&["headless", "--scene", &outside], "outside the domain");
+    assert_one_line_error(&["headless", "--scene", &nan_h], "smoothing_ratio");
+    assert_one_line_error(&["headless", "--seconds", "NaN"], "--seconds");
+    assert_one_line_error(&["headless", "--seconds", "-1"], "--seconds");
+    assert_one_line_error(&["headless", "--seconds", "abc"], "--seconds");
+    assert_one_line_error(&["headless", "--particles", "0"], "--particles");
+    assert_one_line_error(&["headless", "--particles", "-5"], "--particles");
+    assert_one_line_error(&["headless", "--bogus"], "--bogus");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -1,0 +1,63 @@
+//! Shared helpers for the headless-App tests.
+#![allow(dead_code)]
+
+use bevy::prelude::*;
+use mazeflow::fluid::FluidCounters;
+use mazeflow::headless::{Summary, create_app, summarize};
+use mazeflow::scene::load_scene;
+use mazeflow::sim::scene::Scene;
+
+/// Martin & Moyce (1952), Z = x/a against T = t √(2g/a) (docs/sph-reference.md).
+pub const MARTIN_MOYCE: [(f64, f64); 8] = [
+    (0.832, 1.217),
+    (1.219, 1.474),
+    (1.997, 2.292),
+    (2.547, 2.995),
+    (3.345, 4.134),
+    (4.034, 4.944),
+    (4.418, 5.881),
+    (5.091, 6.980),
+];
+
+/// Linear interpolation in the Martin & Moyce table.
+pub fn martin_moyce(t: f64) -> f64 {
+    let w = MARTIN_MOYCE.windows(2).find(|w| t <= w[1].0).unwrap_or(&MARTIN_MOYCE[6..8]);
+    let (a, b) = (w[0], w[1]);
+    a.1 + (t - a.0) / (b.0 - a.0) * (b.1 - a.1)
+}
+
+/// A headless App with `scene` loaded, optionally at about `particles` particles.
+pub fn app_with(scene: &str, particles: Option<usize>, edit: impl FnOnce(&mut Scene)) -> App {
+    let mut s = Scene::load(scene).expect("built-in scene");
+    if let Some(n) = particles {
+        s.set_particle_count(n).unwrap();
+    }
+    edit(&mut s);
+    s.validate().unwrap();
+    let mut app = create_app();
+    load_scene(app.world_mut(), &s);
+    app
+}
+
+/// Steps until `seconds` of simulated time are covered.
+pub fn run_for(app: &mut App, seconds: f64) {
+    let target = app.world().resource::<FluidCounters>().sim_time + seconds;
+    let mut guard = 0;
+    while app.world().resource::<FluidCounters>().sim_time < target - 1e-9 {
+        app.update();
+        guard += 1;
+        assert!(guard < 100_000, "simulated time stalled");
+    }
+}
+
+/// The run's summary now.
+pub fn summary(app: &App) -> Summary {
+    summarize(app.world(), "test", 0.0)
+}
+
+/// Asserts the state every run must keep: finite, nothing inside a wall or out of the domain.
+pub fn assert_healthy(s: &Summary, what: &str) {
+    assert_eq!(s.nonfinite, 0, "{what}: non-finite particles");
+    assert_eq!(s.escaped, 0, "{what}: escaped particles");
+    assert!(s.kinetic_energy.is_finite(), "{what}: kinetic energy {}", s.kinetic_energy);
+}

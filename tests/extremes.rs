@@ -1,0 +1,132 @@
+//! Stability at the extremes: every case must stay finite, keep every particle inside the
+//! domain and out of the walls, and never gain energy from nowhere (kinetic energy stays below
+//! the kinetic plus potential energy it started with).
+
+mod common;
+
+use bevy::prelude::*;
+use common::*;
+use mazeflow::fluid::{FluidCounters, FluidRuntime, Particles};
+use mazeflow::sim::geom::Aabb;
+use mazeflow::sim::particles::ParticleStore;
+use mazeflow::sim::scene::Scene;
+
+/// Kinetic plus potential energy above the domain floor (J per metre of depth).
+fn total_energy(app: &App) -> f64 {
+    let world = app.world();
+    let p = &world.resource::<Particles>().0;
+    let rt = world.resource::<FluidRuntime>();
+    let g = f64::from(-rt.params.gravity.y);
+    let m = f64::from(rt.params.mass);
+    (0..p.len()).map(|i| 0.5 * m * f64::from(p.vel[i].length_squared()) + m * g * f64::from(p.pos[i].y)).sum()
+}
+
+/// Runs `seconds` and checks health and the energy bound.
+fn run_checked(app: &mut App, seconds: f64, what: &str) {
+    let e0 = total_energy(app);
+    let n0 = app.world().resource::<Particles>().len();
+    run_for(app, seconds);
+    let s = summary(app);
+    assert_healthy(&s, what);
+    assert_eq!(s.particles, n0, "{what}: particle count changed");
+    assert!(s.kinetic_energy <= 1.05 * e0 + 1e-9, "{what}: kinetic energy {} > initial energy {e0}", s.kinetic_energy);
+}
+
+fn dam(n: usize, edit: impl FnOnce(&mut Scene)) -> App {
+    app_with("dam-break", Some(n), edit)
+}
+
+#[test]
+fn requested_step_ten_times_the_cfl_bound_is_substepped() {
+    let mut app = dam(400, |_| {});
+    let bound = {
+        let rt = app.world().resource::<FluidRuntime>();
+        0.25 * rt.params.h / rt.params.sound_speed()
+    };
+    app.world_mut().insert_resource(Time::<Fixed>::from_seconds(f64::from(10.0 * bound)));
+    run_checked(&mut app, 0.2, "dt = 10× CFL");
+    let c = app.world().resource::<FluidCounters>();
+    assert!(c.substeps >= 10 * c.steps, "{} substeps for {} steps", c.substeps, c.steps);
+    assert_eq!(c.capped_steps, 0);
+}
+
+#[test]
+fn a_binding_substep_cap_slows_time_instead_of_exploding() {
+    let app = dam(400, |s| s.solver.max_substeps = 3);
+    let mut app = app;
+    for _ in 0..40 {
+        app.update();
+    }
+    let s = summary(&app);
+    assert_healthy(&s, "capped");
+    let c = app.world().resource::<FluidCounters>();
+    assert!(c.capped_steps > 0 && c.sim_time < 40.0 / 60.0, "the cap bound and time was dropped");
+}
+
+#[test]
+fn stiffness_from_1e2_to_1e8_stays_stable() {
+    for k in [1e2f32, 1e4, 1e6, 1e8] {
+        let seconds = if k >= 1e8 { 0.05 } else { 0.3 };
+        run_checked(&mut dam(300, |s| s.solver.k_gas = k), seconds, &format!("k_gas = {k:e}"));
+    }
+}
+
+#[test]
+fn zero_and_very_high_viscosity_stay_stable() {
+    for mu in [0.0f32, 1e4] {
+        run_checked(&mut dam(300, |s| s.solver.viscosity = mu), 0.3, &format!("μ = {mu}"));
+    }
+}
+
+/// The dam-break tank at its 2k-particle resolution, holding only `points`.
+fn with_particles(points: &[(Vec2, Vec2)], edit: impl FnOnce(&mut Scene)) -> App {
+    let mut app = dam(2000, edit);
+    let mut store = ParticleStore::default();
+    for &(p, v) in points {
+        store.push(p, v);
+    }
+    app.world_mut().insert_resource(Particles(store));
+    app
+}
+
+#[test]
+fn zero_and_one_particle() {
+    run_checked(&mut with_particles(&[], |_| {}), 0.2, "no particles");
+    let mut app = with_particles(&[(Vec2::new(2.0, 2.0), Vec2::ZERO)], |_| {});
+    run_checked(&mut app, 1.0, "one particle");
+    let p = app.world().resource::<Particles>().pos[0];
+    assert!(p.y < 0.01, "it fell to the floor: {p}");
+}
+
+#[test]
+fn two_particles_at_one_point_separate() {
+    let at = Vec2::new(2.0, 0.02);
+    let mut app = with_particles(&[(at, Vec2::ZERO), (at, Vec2::ZERO)], |_| {});
+    run_checked(&mut app, 0.5, "coincident");
+    let p = &app.world().resource::<Particles>().pos;
+    assert!(p[0] != p[1], "they moved apart: {p:?}");
+}
+
+#[test]
+fn every_particle_in_one_cell() {
+    let h = {
+        let app = dam(2000, |_| {});
+        app.world().resource::<FluidRuntime>().params.h
+    };
+    let pts: Vec<(Vec2, Vec2)> = (0..200)
+        .map(|k| {
+            let a = k as f32 * 2.399;
+            (Vec2::new(2.0, 1.0) + Vec2::from_angle(a) * (0.4 * h * (k as f32 / 200.0).sqrt()), Vec2::ZERO)
+        })
+        .collect();
+    run_checked(&mut with_particles(&pts, |_| {}), 0.5, "one cell");
+}
+
+#[test]
+fn a_particle_at_1000_m_per_s_stops_at_a_zero_thickness_wall() {
+    let wall = Aabb::from_corners(Vec2::new(2.5, 0.0), Vec2::new(2.5, 3.0));
+    let mut app = with_particles(&[(Vec2::new(2.4, 1.5), Vec2::new(1000.0, 0.0))], |s| s.walls.push(wall));
+    run_checked(&mut app, 0.3, "1000 m/s");
+    let p = app.world().resource::<Particles>().pos[0];
+    assert!(p.x < 2.5, "stayed on its side of the wall: {p}");
+}

@@ -1,0 +1,158 @@
+//! The fluid plugin in a headless Bevy App: stage order, the published dam break, a tank at rest.
+
+mod common;
+
+use bevy::prelude::*;
+use common::*;
+use mazeflow::fluid::{FluidConfig, FluidCounters, FluidSubstep, FluidSystems, Particles, Wall};
+
+#[derive(Resource, Default)]
+struct StageLog(Vec<FluidSystems>);
+
+fn recorder(stage: FluidSystems) -> impl FnMut(ResMut<StageLog>) {
+    move |mut log: ResMut<StageLog>| log.0.push(stage)
+}
+
+#[test]
+fn stages_run_in_the_seeds_order_once_per_substep() {
+    let mut app = app_with("dam-break", Some(300), |_| {});
+    app.init_resource::<StageLog>();
+    // Registered in reverse so only the set chaining can put them in order.
+    for stage in [
+        FluidSystems::Collide,
+        FluidSystems::Integrate,
+        FluidSystems::Forces,
+        FluidSystems::Density,
+        FluidSystems::BuildHash,
+    ] {
+        app.add_systems(FluidSubstep, recorder(stage).in_set(stage));
+    }
+    for _ in 0..3 {
+        app.update();
+    }
+    let log = &app.world().resource::<StageLog>().0;
+    let substeps = app.world().resource::<FluidCounters>().substeps as usize;
+    assert!(substeps >= 3, "at least one substep per fixed step");
+    assert_eq!(log.len(), 5 * substeps);
+    let seed_order = [
+        FluidSystems::BuildHash,
+        FluidSystems::Density,
+        FluidSystems::Forces,
+        FluidSystems::Integrate,
+        FluidSystems::Collide,
+    ];
+    for chunk in log.chunks(5) {
+        assert_eq!(chunk, seed_order);
+    }
+}
+
+#[test]
+fn dam_break_front_follows_martin_and_moyce() {
+    let mut app = app_with("dam-break", Some(2000), |_| {});
+    let n0 = app.world().resource::<Particles>().len();
+    let a = 1.0f64;
+    let t_scale = (a / (2.0 * 9.81f64)).sqrt();
+    let mut prev: Option<(f64, f64)> = None;
+    let mut checked = 0;
+    for target_t in [1.2f64, 2.0, 2.5] {
+        let t_goal = target_t * t_scale;
+        // Step frame by frame and interpolate the front between the frames around T.
+        loop {
+            let t = app.world().resource::<FluidCounters>().sim_time;
+            let front = f64::from(summary(&app).front_x);
+            if t >= t_goal {
+                let z = match prev {
+                    Some((t0, f0)) if t > t0 => f0 + (front - f0) * (t_goal - t0) / (t - t0),
+                    _ => front,
+                } / a;
+                let reference = martin_moyce(target_t);
+                let err = (z - reference) / reference;
+                println!("T = {target_t}: Z = {z:.3}, Martin & Moyce {reference:.3}, error {:+.1} %", err * 100.0);
+                assert!(err.abs() <= 0.10, "T = {target_t}: Z = {z:.3} vs {reference:.3}");
+                checked += 1;
+                break;
+            }
+            prev = Some((t, front));
+            app.update();
+        }
+        let s = summary(&app);
+        assert_healthy(&s, "dam break");
+        assert_eq!(s.particles, n0, "no particle lost");
+    }
+    assert_eq!(checked, 3);
+}
+
+#[test]
+fn hydrostatic_tank_settles_to_rho_g_d() {
+    let mut app = app_with("hydrostatic", Some(1500), |_| {});
+    run_for(&mut app, 2.5);
+    let s = summary(&app);
+    assert_healthy(&s, "hydrostatic");
+    assert!(s.mean_density_error < 0.03, "mean density error {}", s.mean_density_error);
+    let world = app.world();
+    let p = &world.resource::<Particles>().0;
+    let config = world.resource::<FluidConfig>();
+    let depth = 1.0f32;
+    // Mid-depth band, away from the side walls.
+    let band: Vec<f32> = (0..p.len())
+        .filter(|&i| (p.pos[i].y - depth / 2.0).abs() < 0.05 && (0.2..0.8).contains(&p.pos[i].x))
+        .map(|i| p.pressure[i])
+        .collect();
+    assert!(band.len() > 20);
+    let measured = band.iter().sum::<f32>() / band.len() as f32;
+    let expected = config.rest_density * 9.81 * depth / 2.0;
+    println!("mid-depth pressure {measured:.0} Pa vs ρ₀ g d/2 = {expected:.0} Pa; {s:?}");
+    assert!((measured - expected).abs() <= 0.10 * expected, "{measured} vs {expected}");
+    // At rest: the settled tank barely moves.
+    assert!(s.max_speed < 0.3, "max speed {}", s.max_speed);
+}
+
+#[test]
+fn walls_are_rebuilt_only_when_they_change() {
+    let mut app = app_with("dam-break", Some(200), |_| {});
+    for _ in 0..5 {
+        app.update();
+    }
+    let rebuilds = |app: &App| app.world().resource::<FluidCounters>().wall_rebuilds;
+    assert_eq!(rebuilds(&app), 1);
+    let wall = app.world_mut().spawn(Wall(Rect::new(2.0, 0.0, 2.1, 0.5))).id();
+    app.update();
+    assert_eq!(rebuilds(&app), 2);
+    for _ in 0..3 {
+        app.update();
+    }
+    assert_eq!(rebuilds(&app), 2);
+    app.world_mut().get_mut::<Wall>(wall).unwrap().0 = Rect::new(2.0, 0.0, 2.2, 0.6);
+    app.update();
+    assert_eq!(rebuilds(&app), 3);
+    app.world_mut().despawn(wall);
+    app.update();
+    assert_eq!(rebuilds(&app), 4);
+}
+
+#[test]
+fn a_wall_spawned_over_water_moves_particles_out_not_away() {
+    let mut app = app_with("dam-break", Some(1000), |_| {});
+    app.update();
+    let n = app.world().resource::<Particles>().len();
+    // A block through the middle of the column.
+    app.world_mut().spawn(Wall(Rect::new(0.3, 0.5, 0.7, 1.0)));
+    app.update();
+    let s = summary(&app);
+    assert_healthy(&s, "after the new wall");
+    assert_eq!(s.particles, n);
+    assert!(app.world().resource::<FluidCounters>().relocated > 0);
+}
+
+#[test]
+fn parallel_and_single_threaded_apps_agree_exactly() {
+    let run = |parallel: bool| {
+        let mut app = app_with("dam-break", Some(1500), |_| {});
+        app.world_mut().resource_mut::<FluidConfig>().parallel = parallel;
+        for _ in 0..6 {
+            app.update();
+        }
+        app.world().resource::<Particles>().0.clone()
+    };
+    assert_eq!(run(true), run(false));
+}
