@@ -222,7 +222,8 @@ impl Plugin for FluidPlugin {
     }
 }
 
-fn runtime(config: &FluidConfig) -> FluidRuntime {
+/// The parameters a config derives (what [`FluidRuntime`] holds until the config changes).
+pub fn runtime(config: &FluidConfig) -> FluidRuntime {
     let settings = config.settings();
     FluidRuntime {
         params: settings.sph_params(config.spacing, config.gravity),
@@ -342,5 +343,5 @@ fn collide(rt: Res<FluidRuntime>, collider: Res<WallCollider>, mut particles: Re
 pub fn measure(world: &World) -> Option<FluidStats> {
     let walls = world.resource::<WallCollider>().0.as_ref()?;
     let rt = world.resource::<FluidRuntime>();
-    Some(FluidStats::measure(&world.resource::<Particles>().0, walls, rt.params.rest_density, rt.params.mass))
+    Some(FluidStats::measure(&world.resource::<Particles>().0, walls, &rt.params))
 }

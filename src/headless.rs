@@ -54,6 +54,8 @@ pub struct Summary {
     pub max_speed: f32,
     /// Kinetic energy (J per metre of depth).
     pub kinetic_energy: f64,
+    /// Compression energy (J per metre of depth).
+    pub compression_energy: f64,
     /// Particles inside a wall or outside the domain.
     pub escaped: usize,
     /// Particles with a non-finite value.
@@ -127,6 +129,7 @@ pub fn summarize(world: &World, scene: &str, wall_seconds: f64) -> Summary {
         max_density_error: stats.max_density_error,
         max_speed: stats.max_speed,
         kinetic_energy: stats.kinetic_energy,
+        compression_energy: stats.compression_energy,
         escaped: stats.escaped,
         nonfinite: stats.nonfinite,
         front_x: particles.pos.iter().map(|p| p.x).fold(f32::NEG_INFINITY, f32::max),

@@ -17,6 +17,7 @@ struct Cli {
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Run a scene without a window and report on it.
+    #[command(allow_negative_numbers = true)]
     Headless {
         /// A built-in scene (dam-break, hydrostatic) or a path to a scene RON file.
         #[arg(long, default_value = "dam-break")]

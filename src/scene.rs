@@ -4,7 +4,7 @@
 //! fills the fluid blocks and installs the scene's sources. Sources run in `FixedUpdate` before
 //! [`FluidStep`], and every particle they add or remove is counted.
 
-use crate::fluid::{FluidConfig, FluidDomain, FluidStep, Particles, Wall, WallCollider};
+use crate::fluid::{FluidConfig, FluidDomain, FluidStep, Particles, Wall, WallCollider, runtime};
 use crate::sim::{Simulation, geom::Aabb, scene::Scene, sources::EmitterState};
 use bevy::prelude::*;
 
@@ -43,15 +43,18 @@ pub fn load_scene(world: &mut World, scene: &Scene) {
     for e in old {
         world.despawn(e);
     }
-    world.insert_resource(FluidConfig::from_settings(&scene.solver, scene.spacing, scene.gravity));
+    let config = FluidConfig::from_settings(&scene.solver, scene.spacing, scene.gravity);
+    world.insert_resource(runtime(&config));
+    world.insert_resource(config);
     world.insert_resource(FluidDomain(Rect::from_corners(scene.domain.min, scene.domain.max)));
     for w in &scene.walls {
         world.spawn((Name::new("wall"), Wall(Rect::from_corners(w.min, w.max))));
     }
-    // The core builds the same fill the plugin would, so both agree on what a scene holds.
+    // The core builds the fill (with densities), so both agree on what a scene holds.
     let sim = Simulation::from_scene(scene);
     world.insert_resource(Particles(sim.store));
-    world.insert_resource(WallCollider(None));
+    // Measurable before the first step; the wall sync rebuilds it from the entities anyway.
+    world.insert_resource(WallCollider(Some(sim.walls)));
     world.insert_resource(SceneSources {
         emitters: scene.emitters.iter().cloned().map(EmitterState::new).collect(),
         sinks: scene.sinks.iter().map(|s| s.area).collect(),

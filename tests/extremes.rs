@@ -1,24 +1,26 @@
 //! Stability at the extremes: every case must stay finite, keep every particle inside the
 //! domain and out of the walls, and never gain energy from nowhere (kinetic energy stays below
-//! the kinetic plus potential energy it started with).
+//! the kinetic, potential and compression energy it started with).
 
 mod common;
 
 use bevy::prelude::*;
 use common::*;
 use mazeflow::fluid::{FluidCounters, FluidRuntime, Particles};
+use mazeflow::sim::Simulation;
 use mazeflow::sim::geom::Aabb;
 use mazeflow::sim::particles::ParticleStore;
 use mazeflow::sim::scene::Scene;
 
-/// Kinetic plus potential energy above the domain floor (J per metre of depth).
+/// Kinetic, compression and potential energy above the domain floor (J per metre of depth).
 fn total_energy(app: &App) -> f64 {
     let world = app.world();
     let p = &world.resource::<Particles>().0;
     let rt = world.resource::<FluidRuntime>();
     let g = f64::from(-rt.params.gravity.y);
     let m = f64::from(rt.params.mass);
-    (0..p.len()).map(|i| 0.5 * m * f64::from(p.vel[i].length_squared()) + m * g * f64::from(p.pos[i].y)).sum()
+    let s = summary(app);
+    s.kinetic_energy + s.compression_energy + p.pos.iter().map(|q| m * g * f64::from(q.y)).sum::<f64>()
 }
 
 /// Runs `seconds` and checks health and the energy bound.
@@ -80,12 +82,18 @@ fn zero_and_very_high_viscosity_stay_stable() {
 
 /// The dam-break tank at its 2k-particle resolution, holding only `points`.
 fn with_particles(points: &[(Vec2, Vec2)], edit: impl FnOnce(&mut Scene)) -> App {
-    let mut app = dam(2000, edit);
+    let mut scene = Scene::load("dam-break").unwrap();
+    scene.set_particle_count(2000).unwrap();
+    edit(&mut scene);
     let mut store = ParticleStore::default();
     for &(p, v) in points {
         store.push(p, v);
     }
-    app.world_mut().insert_resource(Particles(store));
+    // The core computes the starting densities, so the energy bound counts their compression.
+    let sim = Simulation::from_scene(&scene);
+    let sim = Simulation::new(store, sim.walls, sim.params, sim.response, sim.substep_limits);
+    let mut app = dam(2000, |s| *s = scene.clone());
+    app.world_mut().insert_resource(Particles(sim.store));
     app
 }
 

@@ -82,29 +82,43 @@ fn dam_break_front_follows_martin_and_moyce() {
     assert_eq!(checked, 3);
 }
 
+/// Mean pressure of the particles in a band around height `y` away from the side walls, and the
+/// hydrostatic pressure there: the weight of all fluid above `y` per metre of width, ρ₀ g d.
+fn pressure_at(app: &App, y: f32) -> (f32, f32) {
+    let world = app.world();
+    let p = &world.resource::<Particles>().0;
+    let rt = world.resource::<mazeflow::fluid::FluidRuntime>();
+    let band: Vec<f32> = (0..p.len())
+        .filter(|&i| (p.pos[i].y - y).abs() < 0.05 && (0.2..0.8).contains(&p.pos[i].x))
+        .map(|i| p.pressure[i])
+        .collect();
+    assert!(band.len() > 20, "{} particles in the band", band.len());
+    let above = p.pos.iter().filter(|q| q.y > y).count() as f32;
+    (band.iter().sum::<f32>() / band.len() as f32, above * rt.params.mass * 9.81)
+}
+
 #[test]
 fn hydrostatic_tank_settles_to_rho_g_d() {
     let mut app = app_with("hydrostatic", Some(1500), |_| {});
-    run_for(&mut app, 2.5);
+    run_for(&mut app, 2.0);
+    // Average over half a second so what is left of the settling waves cancels out.
+    let top = |app: &App| app.world().resource::<Particles>().pos.iter().map(|p| p.y).fold(0.0, f32::max);
+    let mid = top(&app) / 2.0;
+    let (mut measured, mut expected) = (0.0, 0.0);
+    for _ in 0..30 {
+        app.update();
+        let (m, e) = pressure_at(&app, mid);
+        measured += m / 30.0;
+        expected += e / 30.0;
+    }
     let s = summary(&app);
     assert_healthy(&s, "hydrostatic");
     assert!(s.mean_density_error < 0.03, "mean density error {}", s.mean_density_error);
-    let world = app.world();
-    let p = &world.resource::<Particles>().0;
-    let config = world.resource::<FluidConfig>();
-    let depth = 1.0f32;
-    // Mid-depth band, away from the side walls.
-    let band: Vec<f32> = (0..p.len())
-        .filter(|&i| (p.pos[i].y - depth / 2.0).abs() < 0.05 && (0.2..0.8).contains(&p.pos[i].x))
-        .map(|i| p.pressure[i])
-        .collect();
-    assert!(band.len() > 20);
-    let measured = band.iter().sum::<f32>() / band.len() as f32;
-    let expected = config.rest_density * 9.81 * depth / 2.0;
-    println!("mid-depth pressure {measured:.0} Pa vs ρ₀ g d/2 = {expected:.0} Pa; {s:?}");
+    println!("mid-depth ({mid:.3} m) pressure {measured:.0} Pa vs ρ₀ g d = {expected:.0} Pa; {s:?}");
     assert!((measured - expected).abs() <= 0.10 * expected, "{measured} vs {expected}");
-    // At rest: the settled tank barely moves.
-    assert!(s.max_speed < 0.3, "max speed {}", s.max_speed);
+    // The depth is the fill's: what settling and packing took off the top is under 12 %.
+    assert!(expected > 0.88 * 1000.0 * 9.81 * 0.5, "{expected}");
+    assert!(s.max_speed < 0.1, "settled: max speed {}", s.max_speed);
 }
 
 #[test]

@@ -122,12 +122,13 @@ impl Kernels {
 /// Samples of the wall tables over u = d/h ∈ [0, 1].
 const WALL_TABLE: usize = 256;
 
-/// ∫_u^1 f(t) dt at u = k/WALL_TABLE, by Simpson's rule on each interval, times `scale`.
-fn tail_integral_table(f: impl Fn(f64) -> f64, scale: f64) -> [f32; WALL_TABLE + 1] {
-    let mut table = [0.0f32; WALL_TABLE + 1];
+/// ∫_u^1 f(t) dt at u = k/N, by Simpson's rule on each interval, times `scale`.
+fn tail_integral_table<const N: usize>(f: impl Fn(f64) -> f64, scale: f64) -> [f32; N] {
+    let steps = N - 1;
+    let mut table = [0.0f32; N];
     let mut acc = 0.0f64;
-    let du = 1.0 / WALL_TABLE as f64;
-    for k in (0..WALL_TABLE).rev() {
+    let du = 1.0 / steps as f64;
+    for k in (0..steps).rev() {
         let (a, b) = (k as f64 * du, (k + 1) as f64 * du);
         acc += (b - a) / 6.0 * (f(a) + 4.0 * f(0.5 * (a + b)) + f(b));
         table[k] = (acc * scale) as f32;
@@ -140,6 +141,40 @@ fn tail_integral_table(f: impl Fn(f64) -> f64, scale: f64) -> [f32; WALL_TABLE +
 fn poly6_line(y: f64) -> f64 {
     128.0 / (35.0 * std::f64::consts::PI) * (1.0 - y * y).max(0.0).powf(3.5)
 }
+
+/// (4/π) ∫_b^√(1−a²) (1 − a² − y²)³ dy (h = 1): the poly6 kernel's mass on the half-line x = a,
+/// y > b, by the polynomial's antiderivative.
+fn poly6_half_line(a: f64, b: f64) -> f64 {
+    let c = 1.0 - a * a;
+    if c <= 0.0 {
+        return 0.0;
+    }
+    let top = c.sqrt();
+    let b = b.max(-top);
+    if b >= top {
+        return 0.0;
+    }
+    let f = |y: f64| c * c * c * y - c * c * y.powi(3) + 0.6 * c * y.powi(5) - y.powi(7) / 7.0;
+    4.0 / std::f64::consts::PI * (f(top) - f(b))
+}
+
+/// Samples per axis of the corner table over (a, b) ∈ [0, 1]².
+const CORNER_TABLE: usize = 64;
+
+/// Q(a, b) = ∫_a^1 poly6_half_line(x, b) dx: the poly6 kernel's share in the quadrant x > a,
+/// y > b. Two perpendicular walls both count this quadrant; their union subtracts it once.
+static CORNER_FRACTION: LazyLock<Vec<f32>> = LazyLock::new(|| {
+    let n = CORNER_TABLE;
+    let mut table = vec![0.0f32; (n + 1) * (n + 1)];
+    for j in 0..=n {
+        let b = j as f64 / n as f64;
+        let column: [f32; CORNER_TABLE + 1] = tail_integral_table(|x| poly6_half_line(x, b), 1.0);
+        for (i, v) in column.iter().enumerate() {
+            table[j * (n + 1) + i] = *v;
+        }
+    }
+    table
+});
 
 /// Φ(u) = ∫_u^1 poly6_line(y) dy: the share of the density kernel beyond a flat wall at distance
 /// d = u·h (½ at the wall, 0 at h). Dimensionless, so one table serves every h.
@@ -174,6 +209,27 @@ impl Kernels {
     #[inline]
     pub fn wall_fraction(&self, d: f32) -> f32 {
         wall_lookup(&WALL_FRACTION, d, self.h)
+    }
+
+    /// Share of the density kernel in the quadrant beyond two perpendicular walls at distances
+    /// `a` and `b` (m): counted by both walls' [`Kernels::wall_fraction`], so their union
+    /// subtracts it once.
+    pub fn corner_fraction(&self, a: f32, b: f32) -> f32 {
+        let n = CORNER_TABLE as f32;
+        let (u, v) = ((a.max(0.0) / self.h) * n, (b.max(0.0) / self.h) * n);
+        if u >= n || v >= n {
+            return 0.0;
+        }
+        let (i, j) = (u as usize, v as usize);
+        let (s, t) = (u - i as f32, v - j as f32);
+        let at = |i: usize, j: usize| CORNER_FRACTION[j * (CORNER_TABLE + 1) + i];
+        (at(i, j) * (1.0 - s) + at(i + 1, j) * s) * (1.0 - t) + (at(i, j + 1) * (1.0 - s) + at(i + 1, j + 1) * s) * t
+    }
+
+    /// −∂Q/∂a (1/m): how fast [`Kernels::corner_fraction`] falls as the wall at distance `a`
+    /// recedes, in closed form.
+    pub fn corner_fraction_slope(&self, a: f32, b: f32) -> f32 {
+        (poly6_half_line(f64::from(a.max(0.0) / self.h), f64::from(b.max(0.0) / self.h)) / f64::from(self.h)) as f32
     }
 
     /// ∫ ∇²W_visc over the half-plane beyond a flat wall at distance `d` (1/m²): how strongly
@@ -309,6 +365,38 @@ mod tests {
         for (ratio, expected) in [(2.0f32, 0.886f32), (3.0, 0.963), (4.0, 0.985)] {
             let moment = Kernels::new(ratio).lattice_spiky_moment(1.0);
             assert!((moment - expected).abs() < 2e-3, "h/dx = {ratio}: {moment} vs {expected}");
+        }
+    }
+
+    #[test]
+    fn corner_fraction_is_a_quarter_at_the_corner_and_matches_quadrature() {
+        let h = 0.5f32;
+        let k = Kernels::new(h);
+        assert!((k.corner_fraction(0.0, 0.0) - 0.25).abs() < 1e-4, "{}", k.corner_fraction(0.0, 0.0));
+        assert_eq!(k.corner_fraction(h, 0.0), 0.0);
+        for (a, b) in [(0.05f32, 0.1f32), (0.2, 0.02), (0.15, 0.3)] {
+            let n = 500;
+            let step = h / n as f32;
+            let mut sum = 0.0f64;
+            for iy in 0..n {
+                for ix in 0..n {
+                    let (x, y) = ((ix as f32 + 0.5) * step, (iy as f32 + 0.5) * step);
+                    if x > a && y > b {
+                        sum += f64::from(k.poly6(x * x + y * y) * step * step);
+                    }
+                }
+            }
+            assert!(
+                (k.corner_fraction(a, b) - sum as f32).abs() < 2e-3,
+                "({a}, {b}): {} vs {sum}",
+                k.corner_fraction(a, b)
+            );
+            let e = 1e-3;
+            let fd = (k.corner_fraction(a - e, b) - k.corner_fraction(a + e, b)) / (2.0 * e);
+            assert!(
+                (fd - k.corner_fraction_slope(a, b)).abs() < 0.02 * k.corner_fraction_slope(0.0, 0.0),
+                "slope ({a}, {b})"
+            );
         }
     }
 

@@ -113,7 +113,7 @@ impl Simulation {
         )
     }
 
-    /// A simulation of the given particles among `walls`.
+    /// A simulation of the given particles among `walls`, densities computed.
     pub fn new(
         store: ParticleStore,
         walls: WallSet,
@@ -122,7 +122,7 @@ impl Simulation {
         substep_limits: (u32, u32),
     ) -> Self {
         let hash = SpatialHash::new(walls.domain(), params.h);
-        Self {
+        let mut sim = Self {
             store,
             hash,
             walls,
@@ -131,7 +131,11 @@ impl Simulation {
             threads: Threads::Rayon,
             clock: SubstepClock::default(),
             substep_limits,
-        }
+        };
+        // Densities and pressures from the start, so the first state is complete and measurable.
+        build_hash(&mut sim.store, &mut sim.hash);
+        wcsph::compute_density(sim.threads, &sim.params, &sim.hash, Some(&sim.walls), &mut sim.store);
+        sim
     }
 
     /// One substep through all five stages; returns its length (s).
@@ -188,7 +192,7 @@ mod tests {
         for _ in 0..30 {
             sim.step(1.0 / 60.0);
         }
-        let stats = stats::FluidStats::measure(&sim.store, &sim.walls, sim.params.rest_density, sim.params.mass);
+        let stats = stats::FluidStats::measure(&sim.store, &sim.walls, &sim.params);
         assert_eq!(stats.particles, n);
         assert_eq!(stats.nonfinite, 0);
         assert_eq!(stats.escaped, 0);

@@ -95,6 +95,9 @@ impl ParticleStore {
     pub const BYTES_PER_PARTICLE: usize = 4 * std::mem::size_of::<Vec2>() + 2 * std::mem::size_of::<f32>();
 }
 
+// The memory budget: no more than 64 bytes per particle in the store, checked at compile time.
+const _: () = assert!(ParticleStore::BYTES_PER_PARTICLE <= 64);
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -124,11 +127,5 @@ mod tests {
         assert_eq!(s.len(), 7);
         assert!(s.pos.iter().all(|p| p.x < 7.0));
         assert_eq!(s.density.len(), 7);
-    }
-
-    #[test]
-    fn store_fits_the_memory_budget() {
-        // Issue 2: no more than 64 bytes per particle in the store.
-        assert!(ParticleStore::BYTES_PER_PARTICLE <= 64);
     }
 }

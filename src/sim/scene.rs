@@ -340,7 +340,8 @@ mod tests {
     #[test]
     fn non_physical_values_are_named() {
         let base = Scene::load("dam-break").unwrap();
-        let cases: Vec<(Box<dyn Fn(&mut Scene)>, &str)> = vec![
+        type Edit = Box<dyn Fn(&mut Scene)>;
+        let cases: Vec<(Edit, &str)> = vec![
             (Box::new(|s| s.spacing = 0.0), "spacing"),
             (Box::new(|s| s.spacing = -1.0), "spacing"),
             (Box::new(|s| s.spacing = f32::NAN), "spacing"),

@@ -2,6 +2,7 @@
 
 use super::particles::ParticleStore;
 use super::walls::WallSet;
+use super::wcsph::SphParams;
 use serde::Serialize;
 
 /// A snapshot of the fluid's health.
@@ -18,6 +19,9 @@ pub struct FluidStats {
     pub max_speed: f32,
     /// Total kinetic energy ½ Σ m v² (J per metre of depth).
     pub kinetic_energy: f64,
+    /// Energy stored in compression, Σ m e(ρ) scaled as the pressure force is (J per metre of
+    /// depth): with kinetic and potential energy, what the fluid can never exceed.
+    pub compression_energy: f64,
     /// Particles inside a wall or outside the domain.
     pub escaped: usize,
     /// Particles with a NaN or infinite position, velocity or density.
@@ -26,7 +30,8 @@ pub struct FluidStats {
 
 impl FluidStats {
     /// Measures `store` (densities from the last density pass) against `walls`.
-    pub fn measure(store: &ParticleStore, walls: &WallSet, rest_density: f32, mass: f32) -> Self {
+    pub fn measure(store: &ParticleStore, walls: &WallSet, params: &SphParams) -> Self {
+        let (rest_density, mass) = (params.rest_density, params.mass);
         let mut s = FluidStats { particles: store.len(), ..Default::default() };
         let mut err_sum = 0.0f64;
         for i in 0..store.len() {
@@ -42,6 +47,7 @@ impl FluidStats {
             s.max_density_error = s.max_density_error.max(e);
             s.max_speed = s.max_speed.max(v.length());
             s.kinetic_energy += 0.5 * f64::from(mass) * f64::from(v.length_squared());
+            s.compression_energy += f64::from(mass * params.pressure_scale) * params.compression_energy(rho);
         }
         if !store.is_empty() {
             s.mean_density_error = (err_sum / store.len() as f64) as f32;

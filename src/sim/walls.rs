@@ -168,27 +168,56 @@ impl WallSet {
         blocked
     }
 
-    /// The boundary's part of particle `p`'s kernel sums, each wall and domain side within h
-    /// taken as a flat wall of fluid at rest at its distance, with normal towards `p`. Needs the
-    /// wall grid's cell to be at least h (see [`WallSet::new`]).
+    /// The boundary's part of particle `p`'s kernel sums: every wall face and domain side within
+    /// h taken as a flat wall of fluid at rest at its distance, with normal towards `p`. Faces
+    /// that look the same way count once, by the nearest (overlapping maze walls share joints),
+    /// and where two perpendicular ones meet the quadrant both cover is taken off once, so
+    /// corners lend no more than they hide. Needs the wall grid's cell to be at least h
+    /// (see [`WallSet::new`]).
     pub fn boundary_terms(&self, p: Vec2, kernels: &Kernels) -> BoundaryTerms {
         let h = kernels.h;
+        // Nearest face distance per outward normal: +X, −X, +Y, −Y.
+        let mut face =
+            [p.x - self.domain.min.x, self.domain.max.x - p.x, p.y - self.domain.min.y, self.domain.max.y - p.y];
         let mut t = BoundaryTerms::default();
-        let mut add = |d: f32, n: Vec2| {
-            if d < h {
-                t.share += kernels.wall_fraction(d);
-                t.push += n * kernels.wall_fraction_slope(d);
-                t.drag += kernels.wall_viscosity(d);
-            }
+        let add = |t: &mut BoundaryTerms, d: f32, n: Vec2| {
+            t.share += kernels.wall_fraction(d);
+            t.push += n * kernels.wall_fraction_slope(d);
+            t.drag += kernels.wall_viscosity(d);
         };
-        add(p.x - self.domain.min.x, Vec2::X);
-        add(self.domain.max.x - p.x, -Vec2::X);
-        add(p.y - self.domain.min.y, Vec2::Y);
-        add(self.domain.max.y - p.y, -Vec2::Y);
         self.for_walls_near(Aabb { min: p, max: p }, |w| {
             let delta = p - p.clamp(self.walls[w].min, self.walls[w].max);
-            add(delta.length(), delta.normalize_or_zero());
+            let slot = match (delta.x == 0.0, delta.y == 0.0) {
+                (true, true) => return, // inside: collision handles it
+                (false, true) => usize::from(delta.x < 0.0),
+                (true, false) => 2 + usize::from(delta.y < 0.0),
+                (false, false) => {
+                    // Near a wall's corner: its own half-plane, along the corner's direction.
+                    let d = delta.length();
+                    if d < h {
+                        add(&mut t, d, delta / d);
+                    }
+                    return;
+                }
+            };
+            face[slot] = face[slot].min(delta.abs().max_element());
         });
+        const NORMALS: [Vec2; 4] = [Vec2::X, Vec2::NEG_X, Vec2::Y, Vec2::NEG_Y];
+        for (d, n) in face.iter().zip(NORMALS) {
+            if *d < h {
+                add(&mut t, *d, n);
+            }
+        }
+        for x in 0..2 {
+            for y in 2..4 {
+                let (a, b) = (face[x], face[y]);
+                if a < h && b < h {
+                    t.share -= kernels.corner_fraction(a, b);
+                    t.push -= NORMALS[x] * kernels.corner_fraction_slope(a, b)
+                        + NORMALS[y] * kernels.corner_fraction_slope(b, a);
+                }
+            }
+        }
         t
     }
 

@@ -98,6 +98,19 @@ impl SphParams {
     }
 }
 
+impl SphParams {
+    /// Compression energy per unit mass e(ρ) = ∫_ρ₀^ρ p/ρ'² dρ' (J/kg) of the clamped Tait law:
+    /// what a compressed particle can give back as motion.
+    pub fn compression_energy(&self, rho: f32) -> f64 {
+        let (rho, rho0, b, g) =
+            (f64::from(rho), f64::from(self.rest_density), f64::from(self.k_gas), f64::from(self.gamma));
+        if rho <= rho0 {
+            return 0.0;
+        }
+        b / rho0.powf(g) * (rho.powf(g - 1.0) - rho0.powf(g - 1.0)) / (g - 1.0) + b * (1.0 / rho - 1.0 / rho0)
+    }
+}
+
 /// Runs `f(first_slot, chunk)` over chunks of `a` and returns the results in chunk order, so
 /// anything summed from them is summed in the same order on any number of threads.
 pub fn map_chunks<A: Send, R: Send>(threads: Threads, a: &mut [A], f: impl Fn(usize, &mut [A]) -> R + Sync) -> Vec<R> {
@@ -360,7 +373,7 @@ mod tests {
         }
         let mut hash = SpatialHash::new(Aabb::from_corners(Vec2::splat(-1.0), Vec2::splat(1.0)), params.h);
         hash.build(&store.pos);
-        store.reorder(&hash.order().to_vec());
+        store.reorder(hash.order());
         (store, hash)
     }
 
@@ -418,6 +431,21 @@ mod tests {
         let measured = (m.sum / f64::from(m.count)) as f32;
         assert!((measured - expected).abs() < 0.03 * expected, "{measured} vs {expected}");
         assert!(GradientMoment::default().scale_or(0.9) == 0.9);
+    }
+
+    #[test]
+    fn compression_energy_is_the_integral_of_p_over_rho_squared() {
+        let p = params(0.1);
+        assert_eq!(p.compression_energy(900.0), 0.0);
+        let (a, b) = (1000.0f32, 1050.0f32);
+        let n = 10_000;
+        let numeric: f64 = (0..n)
+            .map(|k| {
+                let rho = a + (b - a) * (k as f32 + 0.5) / n as f32;
+                f64::from(p.pressure(rho) / (rho * rho)) * f64::from(b - a) / n as f64
+            })
+            .sum();
+        assert!((p.compression_energy(b) - numeric).abs() < 1e-3 * numeric, "{} vs {numeric}", p.compression_energy(b));
     }
 
     #[test]
