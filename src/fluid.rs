@@ -6,9 +6,9 @@
 
 use crate::sim::{
     self, geom::Aabb, grid::SpatialHash, particles::ParticleStore, scene::SolverSettings, stats::FluidStats,
-    timestep::SubstepClock, walls::WallSet, wcsph::SphParams, wcsph::Threads,
+    timestep::SubstepClock, walls::WallSet, wcsph::ForceReport, wcsph::SphParams, wcsph::Threads,
 };
-use bevy::ecs::schedule::ScheduleLabel;
+use bevy::ecs::schedule::{ScheduleLabel, SingleThreadedExecutor};
 use bevy::prelude::*;
 
 /// The schedule that holds one substep's stages; [`FluidStep`] runs it repeatedly.
@@ -157,6 +157,10 @@ pub struct FluidRuntime {
 #[derive(Resource, Default, Debug)]
 pub struct WallCollider(pub Option<WallSet>);
 
+/// What the last force pass measured: the gradient moment and the extremes of the step bound.
+#[derive(Resource, Default, Debug, Clone, Copy)]
+pub struct LastForceReport(pub ForceReport);
+
 /// The current step's substep clock.
 #[derive(Resource, Default, Debug, Deref, DerefMut)]
 pub struct FluidClock(pub SubstepClock);
@@ -194,9 +198,16 @@ impl Plugin for FluidPlugin {
             .init_resource::<NeighborGrid>()
             .init_resource::<WallCollider>()
             .init_resource::<FluidClock>()
+            .init_resource::<LastForceReport>()
             .init_resource::<FluidCounters>()
             .insert_resource(runtime(&FluidConfig::default()))
-            .init_schedule(FluidSubstep)
+            // The stages are a strict chain run thousands of times a second: the multi-threaded
+            // executor only adds task hand-offs (the passes parallelise inside themselves).
+            .add_schedule({
+                let mut substep = Schedule::new(FluidSubstep);
+                substep.set_executor(SingleThreadedExecutor::new());
+                substep
+            })
             .configure_sets(
                 FluidSubstep,
                 (
@@ -320,17 +331,24 @@ fn density(rt: Res<FluidRuntime>, grid: Res<NeighborGrid>, walls: Res<WallCollid
 }
 
 fn forces(
-    mut rt: ResMut<FluidRuntime>,
+    rt: Res<FluidRuntime>,
     grid: Res<NeighborGrid>,
     walls: Res<WallCollider>,
     mut particles: ResMut<Particles>,
+    mut report: ResMut<LastForceReport>,
 ) {
-    let moment = sim::wcsph::compute_forces(rt.threads, &rt.params, &grid.hash, walls.0.as_ref(), &mut particles.0);
-    rt.params.pressure_scale = moment.scale_or(rt.params.pressure_scale);
+    report.0 = sim::wcsph::compute_forces(rt.threads, &rt.params, &grid.hash, walls.0.as_ref(), &mut particles.0);
 }
 
-fn integrate(rt: Res<FluidRuntime>, mut particles: ResMut<Particles>, mut clock: ResMut<FluidClock>) {
-    sim::integrate(rt.threads, &rt.params, &mut particles.0, &mut clock.0);
+fn integrate(
+    mut rt: ResMut<FluidRuntime>,
+    report: Res<LastForceReport>,
+    mut particles: ResMut<Particles>,
+    mut clock: ResMut<FluidClock>,
+) {
+    sim::integrate(rt.threads, &rt.params, &report.0, &mut particles.0, &mut clock.0);
+    // The moment this substep measured scales the next one's pressure force.
+    rt.params.pressure_scale = report.0.scale_or(rt.params.pressure_scale);
 }
 
 fn collide(rt: Res<FluidRuntime>, collider: Res<WallCollider>, mut particles: ResMut<Particles>) {

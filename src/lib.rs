@@ -6,9 +6,11 @@
 //! | [`fluid`] | `FluidPlugin`: the core's stages as Bevy systems in a fixed-step substep loop |
 //! | [`scene`] | `ScenePlugin`: loads a scene into the world, runs its emitters and sinks |
 //! | [`headless`] | the window-less runner behind `mazeflow headless` |
+//! | [`demo`] | the windowed demo: `DefaultPlugins` plus the plugins above |
 //! | [`render`] | `RenderPlugin`: camera, wall sprites, particle dots |
 #![warn(missing_docs)]
 
+pub mod demo;
 pub mod fluid;
 pub mod headless;
 pub mod render;

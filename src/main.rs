@@ -12,6 +12,12 @@ use std::process::ExitCode;
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
+    /// The scene the demo opens on: a built-in name or a scene RON file.
+    #[arg(long, default_value = "dam-break")]
+    scene: String,
+    /// Set the spacing so the scene's fluid blocks hold about this many particles.
+    #[arg(long)]
+    particles: Option<usize>,
 }
 
 #[derive(Subcommand, Debug)]
@@ -55,7 +61,7 @@ fn main() -> ExitCode {
         }
     };
     let result = match cli.command {
-        None => Err("the windowed demo is not built yet; try `mazeflow headless --help`".to_string()),
+        None => load(&cli.scene, cli.particles).map(mazeflow::demo::run),
         Some(Command::Headless { scene, seconds, particles, json, dump, single_thread }) => {
             headless_command(&scene, seconds, particles, json, dump, single_thread)
         }
@@ -69,6 +75,15 @@ fn main() -> ExitCode {
     }
 }
 
+/// A scene by name or path, at about `particles` particles if given.
+fn load(scene: &str, particles: Option<usize>) -> Result<Scene, String> {
+    let mut scene = Scene::load(scene).map_err(|e| e.to_string())?;
+    if let Some(n) = particles {
+        scene.set_particle_count(n).map_err(|e| e.to_string())?;
+    }
+    Ok(scene)
+}
+
 fn headless_command(
     scene: &str,
     seconds: f64,
@@ -80,10 +95,7 @@ fn headless_command(
     if !(seconds.is_finite() && seconds > 0.0 && seconds <= 1e4) {
         return Err(format!("--seconds must be within (0, 10000], got {seconds}"));
     }
-    let mut scene = Scene::load(scene).map_err(|e| e.to_string())?;
-    if let Some(n) = particles {
-        scene.set_particle_count(n).map_err(|e| e.to_string())?;
-    }
+    let scene = load(scene, particles)?;
     eprintln!("mazeflow headless: scene '{}', {seconds} s", scene.name);
     let opts = RunOptions { scene, seconds, parallel: !single_thread, progress: true };
     let (app, summary) = headless::run(&opts);

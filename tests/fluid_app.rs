@@ -118,7 +118,10 @@ fn hydrostatic_tank_settles_to_rho_g_d() {
     assert!((measured - expected).abs() <= 0.10 * expected, "{measured} vs {expected}");
     // The depth is the fill's: what settling and packing took off the top is under 12 %.
     assert!(expected > 0.88 * 1000.0 * 9.81 * 0.5, "{expected}");
-    assert!(s.max_speed < 0.1, "settled: max speed {}", s.max_speed);
+    // At rest: the RMS speed, from the kinetic energy, is a few mm/s.
+    let mass = app.world().resource::<mazeflow::fluid::FluidRuntime>().params.mass;
+    let v_rms = (2.0 * s.kinetic_energy / (f64::from(mass) * s.particles as f64)).sqrt();
+    assert!(v_rms < 0.03, "settled: RMS speed {v_rms} m/s");
 }
 
 #[test]

@@ -53,6 +53,18 @@ impl Kernels {
         self.poly6 * d * d * d
     }
 
+    /// The poly6 gradient's constant −24/(πh⁸): ∇W = r · poly6_grad_factor · (h² − r²)².
+    #[inline]
+    pub fn poly6_grad_factor(&self) -> f32 {
+        self.poly6_grad
+    }
+
+    /// The viscosity Laplacian's constant 40/(πh⁵): ∇²W = visc_lap_factor · (h − r).
+    #[inline]
+    pub fn visc_lap_factor(&self) -> f32 {
+        self.visc_lap
+    }
+
     /// Poly6 gradient ∇W for offset `r = x_i − x_j` (finite and zero at r = 0).
     #[inline]
     pub fn poly6_grad(&self, r: Vec2, r2: f32) -> Vec2 {

@@ -23,11 +23,10 @@ use geom::Aabb;
 use glam::Vec2;
 use grid::SpatialHash;
 use particles::ParticleStore;
-use rayon::prelude::*;
 use scene::Scene;
 use timestep::{SubstepClock, stable_dt};
 use walls::{WallResponse, WallSet};
-use wcsph::{SphParams, Threads, for_chunks2};
+use wcsph::{ForceReport, SphParams, Threads, for_chunks2};
 
 /// Stage 1: sorts the particles by cell and reorders the store so cell neighbours are contiguous.
 pub fn build_hash(store: &mut ParticleStore, hash: &mut SpatialHash) {
@@ -35,24 +34,23 @@ pub fn build_hash(store: &mut ParticleStore, hash: &mut SpatialHash) {
     store.reorder(hash.order());
 }
 
-/// The stable substep bound for the current state (after the force pass): the sound speed of
-/// the densest particle, the fastest particle and the largest acceleration.
-pub fn stable_substep(threads: Threads, params: &SphParams, store: &ParticleStore) -> f32 {
-    fn max_of<T: Sync>(threads: Threads, v: &[T], f: impl Fn(&T) -> f32 + Sync + Send) -> f32 {
-        match threads {
-            Threads::Single => v.iter().map(f).fold(0.0, f32::max),
-            Threads::Rayon => v.par_iter().map(f).reduce(|| 0.0, f32::max),
-        }
-    }
-    let v_max = max_of(threads, &store.vel, |v| v.length_squared()).sqrt();
-    let a_max = max_of(threads, &store.acc, |a| a.length_squared()).sqrt();
-    let rho_max = max_of(threads, &store.density, |&d| d);
-    stable_dt(params.h, params.sound_speed_at(rho_max), v_max, params.viscosity / params.rest_density, a_max)
+/// The stable substep bound from what the force pass measured: the sound speed of the densest
+/// particle, the fastest particle and the largest acceleration.
+pub fn stable_substep(params: &SphParams, measured: &ForceReport) -> f32 {
+    let nu = params.viscosity / params.rest_density;
+    stable_dt(params.h, params.sound_speed_at(measured.max_density), measured.max_speed, nu, measured.max_accel)
 }
 
-/// Stage 4: takes the next substep from `clock` within the stable bound and integrates it.
-pub fn integrate(threads: Threads, params: &SphParams, store: &mut ParticleStore, clock: &mut SubstepClock) -> f32 {
-    let dt = clock.advance(stable_substep(threads, params, store));
+/// Stage 4: takes the next substep from `clock` within the bound the force pass measured
+/// (`measured`) and integrates it.
+pub fn integrate(
+    threads: Threads,
+    params: &SphParams,
+    measured: &ForceReport,
+    store: &mut ParticleStore,
+    clock: &mut SubstepClock,
+) -> f32 {
+    let dt = clock.advance(stable_substep(params, measured));
     wcsph::integrate(threads, store, dt);
     dt
 }
@@ -142,9 +140,9 @@ impl Simulation {
     pub fn substep(&mut self) -> f32 {
         build_hash(&mut self.store, &mut self.hash);
         wcsph::compute_density(self.threads, &self.params, &self.hash, Some(&self.walls), &mut self.store);
-        let moment = wcsph::compute_forces(self.threads, &self.params, &self.hash, Some(&self.walls), &mut self.store);
-        self.params.pressure_scale = moment.scale_or(self.params.pressure_scale);
-        let dt = integrate(self.threads, &self.params, &mut self.store, &mut self.clock);
+        let report = wcsph::compute_forces(self.threads, &self.params, &self.hash, Some(&self.walls), &mut self.store);
+        let dt = integrate(self.threads, &self.params, &report, &mut self.store, &mut self.clock);
+        self.params.pressure_scale = report.scale_or(self.params.pressure_scale);
         collide(self.threads, &mut self.store, &self.walls, self.response);
         dt
     }

@@ -20,6 +20,10 @@ pub struct ParticleStore {
     pub density: Vec<f32>,
     /// Pressure from the last density pass (Pa).
     pub pressure: Vec<f32>,
+    /// 1/ρ from the last density pass (m³/kg), so the force pass divides per particle, not pair.
+    pub inv_density: Vec<f32>,
+    /// p/ρ² from the last density pass (m⁵/(kg·s²)): each particle's share of a pair's pressure force.
+    pub pressure_term: Vec<f32>,
 }
 
 impl ParticleStore {
@@ -41,6 +45,8 @@ impl ParticleStore {
         self.acc.push(Vec2::ZERO);
         self.density.push(0.0);
         self.pressure.push(0.0);
+        self.inv_density.push(0.0);
+        self.pressure_term.push(0.0);
     }
 
     /// Removes every particle for which `remove(pos)` is true and returns how many went.
@@ -65,6 +71,8 @@ impl ParticleStore {
         self.acc.swap_remove(i);
         self.density.swap_remove(i);
         self.pressure.swap_remove(i);
+        self.inv_density.swap_remove(i);
+        self.pressure_term.swap_remove(i);
     }
 
     /// Removes every particle.
@@ -75,6 +83,8 @@ impl ParticleStore {
         self.acc.clear();
         self.density.clear();
         self.pressure.clear();
+        self.inv_density.clear();
+        self.pressure_term.clear();
     }
 
     /// Reorders position and velocity so slot `k` holds old particle `order[k]`; the other
@@ -92,11 +102,12 @@ impl ParticleStore {
     }
 
     /// Bytes the store holds per particle (by element size, not spare capacity).
-    pub const BYTES_PER_PARTICLE: usize = 4 * std::mem::size_of::<Vec2>() + 2 * std::mem::size_of::<f32>();
+    pub const BYTES_PER_PARTICLE: usize = 4 * std::mem::size_of::<Vec2>() + 4 * std::mem::size_of::<f32>();
 }
 
-// The memory budget: no more than 64 bytes per particle in the store, checked at compile time.
-const _: () = assert!(ParticleStore::BYTES_PER_PARTICLE <= 64);
+// The memory budget: no more than 64 bytes per particle, store and neighbour grid together
+// (the grid holds a key and a slot per particle), checked at compile time.
+const _: () = assert!(ParticleStore::BYTES_PER_PARTICLE + 2 * std::mem::size_of::<u32>() <= 64);
 
 #[cfg(test)]
 mod tests {

@@ -142,6 +142,12 @@ impl WallSet {
         }
     }
 
+    /// Whether any wall is registered in the cells `r` touches.
+    fn any_walls_near(&self, r: Aabb) -> bool {
+        let (x0, x1, y0, y1) = self.cell_range(r);
+        (y0..=y1).any(|y| self.cell_start[y * self.nx + x0] != self.cell_start[y * self.nx + x1 + 1])
+    }
+
     /// The walls, without the domain.
     pub fn walls(&self) -> &[Aabb] {
         &self.walls
@@ -254,6 +260,12 @@ impl WallSet {
     /// Moves a particle from `from` to `to` (its free flight this substep) as the walls allow and
     /// returns its final position and velocity. The result is never blocked.
     pub fn collide(&self, from: Vec2, to: Vec2, vel: Vec2, response: WallResponse) -> (Vec2, Vec2) {
+        // Most particles are nowhere near a wall: no wall registered along the path and both ends
+        // inside the domain leaves nothing to test.
+        let path = Aabb::from_corners(from, to);
+        if path.min.cmpge(self.inner.min).all() && path.max.cmple(self.inner.max).all() && !self.any_walls_near(path) {
+            return (to, vel);
+        }
         let mut pos = from;
         let mut vel = vel;
         if self.is_blocked(pos) {

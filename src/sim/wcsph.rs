@@ -62,7 +62,7 @@ pub struct SphParams {
     pub gravity: Vec2,
     /// Factor on the pressure force, 1/M̄: the discrete sum recovers M̄ of a pressure gradient,
     /// with M̄ the mean moment ½ Σ V_j (x_j − x_i)·∇W of interior particles. It starts at the
-    /// lattice value and follows the measured one (see [`GradientMoment`]): flowing water sits
+    /// lattice value and follows the measured one (see [`ForceReport`]): flowing water sits
     /// near the lattice's 1.01, a settled tank packs to about 1.2, which would otherwise leave
     /// its pressure 20 % under ρ₀ g d. One global factor keeps momentum conserved.
     pub pressure_scale: f32,
@@ -120,16 +120,23 @@ pub fn map_chunks<A: Send, R: Send>(threads: Threads, a: &mut [A], f: impl Fn(us
     }
 }
 
-/// The pressure-gradient moment measured over interior particles (compressed, no wall within h).
+/// What the force pass measures on the way: the pressure-gradient moment over interior
+/// particles (compressed, no wall within h) and the extremes the time-step bound needs.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct GradientMoment {
+pub struct ForceReport {
     /// Σ of ½ Σ_j V_j (x_j − x_i)·∇W over the counted particles.
     pub sum: f64,
     /// Particles counted.
     pub count: u32,
+    /// Largest speed (m/s).
+    pub max_speed: f32,
+    /// Largest acceleration (m/s²).
+    pub max_accel: f32,
+    /// Largest density (kg/m³).
+    pub max_density: f32,
 }
 
-impl GradientMoment {
+impl ForceReport {
     /// 1/M̄ clamped to a sane band, or `fallback` when no particle counted.
     pub fn scale_or(&self, fallback: f32) -> f32 {
         if self.count == 0 {
@@ -139,7 +146,13 @@ impl GradientMoment {
     }
 
     fn add(self, other: Self) -> Self {
-        Self { sum: self.sum + other.sum, count: self.count + other.count }
+        Self {
+            sum: self.sum + other.sum,
+            count: self.count + other.count,
+            max_speed: self.max_speed.max(other.max_speed),
+            max_accel: self.max_accel.max(other.max_accel),
+            max_density: self.max_density.max(other.max_density),
+        }
     }
 }
 
@@ -179,15 +192,34 @@ pub fn density_chunk(
         let xi = pos[start + k];
         let mut sum = 0.0;
         // The self term is included through the loop (j = i at r = 0).
+        let c = kernels.poly6(0.0) / (kernels.h2 * kernels.h2 * kernels.h2);
         for range in hash.neighbor_ranges(xi) {
+            // Branch-free: max(h² − r², 0) zeroes everything beyond the support.
             for &xj in &pos[range] {
-                sum += kernels.poly6((xi - xj).length_squared());
+                let d = (kernels.h2 - (xi - xj).length_squared()).max(0.0);
+                sum += d * d * d;
             }
         }
+        sum *= c;
         let wall = walls.map_or(0.0, |w| w.boundary_terms(xi, kernels).share);
         *rho = params.mass * sum + params.rest_density * wall;
         *p = params.pressure(*rho);
     }
+}
+
+/// What the force pass reads from the store, per slot.
+#[derive(Clone, Copy)]
+pub struct ForceInputs<'a> {
+    /// Positions (m).
+    pub pos: &'a [Vec2],
+    /// Velocities (m/s).
+    pub vel: &'a [Vec2],
+    /// Densities (kg/m³).
+    pub density: &'a [f32],
+    /// 1/ρ (m³/kg).
+    pub inv_density: &'a [f32],
+    /// p/ρ² (m⁵/(kg·s²)).
+    pub pressure_term: &'a [f32],
 }
 
 /// Accelerations of the particles in slots `start..start + acc.len()`.
@@ -200,58 +232,65 @@ pub fn force_chunk<const VISCOUS: bool, const TENSION: bool>(
     kernels: &Kernels,
     hash: &SpatialHash,
     walls: Option<&WallSet>,
-    store: (&[Vec2], &[Vec2], &[f32], &[f32]),
+    store: ForceInputs,
     start: usize,
     acc: &mut [Vec2],
-) -> GradientMoment {
-    let (pos, vel, density, pressure) = store;
-    let mut moment = GradientMoment::default();
+) -> ForceReport {
+    let ForceInputs { pos, vel, density, inv_density, pressure_term } = store;
+    let mut moment = ForceReport::default();
     let m = params.mass;
-    let coincident = COINCIDENT_FRACTION * kernels.h;
+    let coincident2 = (COINCIDENT_FRACTION * kernels.h).powi(2);
+    let (grad_factor, visc_factor) = (kernels.poly6_grad_factor(), kernels.visc_lap_factor());
     // Guard the colour-field normal: normalise only above 1 % of its natural scale 1/h.
     let normal_threshold = 0.01 / kernels.h;
     for (k, a) in acc.iter_mut().enumerate() {
         let i = start + k;
         let (xi, vi, rho_i) = (pos[i], vel[i], density[i]);
-        // Densities include the self term, so ρ ≥ m W(0) > 0 and every 1/ρ here is safe.
-        let p_over_rho2 = pressure[i] / (rho_i * rho_i);
+        let p_over_rho2 = pressure_term[i];
         let mut f_press = Vec2::ZERO;
         let mut f_visc = Vec2::ZERO;
         let mut grad_c = Vec2::ZERO;
         let mut lap_c = 0.0;
         let mut trace = 0.0;
+        let mut coincident = 0u32;
         for range in hash.neighbor_ranges(xi) {
             let first = range.start;
+            // Branch-free over every candidate: max(h² − r², 0) zeroes each term beyond the
+            // support (and the gradient at r = 0), so no test mispredicts.
             for (off, &xj) in pos[range].iter().enumerate() {
+                let j = first + off;
                 let r = xi - xj;
                 let r2 = r.length_squared();
-                if r2 >= kernels.h2 {
-                    continue;
-                }
-                let j = first + off;
-                let inv_rho_j = 1.0 / density[j];
-                let len = r2.sqrt();
-                // Coincident distinct particles get an antisymmetric direction so they separate
-                // instead of sticking together forever; the pair force stays finite.
-                let grad = if len > coincident {
-                    kernels.poly6_grad(r, r2)
-                } else if i != j {
-                    kernels.spiky_grad_limit(if i < j { -Vec2::X } else { Vec2::X })
-                } else {
-                    Vec2::ZERO
-                };
-                f_press -= grad * (p_over_rho2 + pressure[j] * inv_rho_j * inv_rho_j);
-                trace -= r.dot(grad) * inv_rho_j;
+                let d = (kernels.h2 - r2).max(0.0);
+                let w = grad_factor * d * d;
+                let inv_rho_j = inv_density[j];
+                f_press -= r * (w * (p_over_rho2 + pressure_term[j]));
+                trace -= r2 * w * inv_rho_j;
+                coincident += u32::from(r2 <= coincident2);
                 if VISCOUS {
-                    f_visc += (vel[j] - vi) * (kernels.visc_lap(len) * inv_rho_j);
+                    let lap = visc_factor * (kernels.h - r2.sqrt()).max(0.0);
+                    f_visc += (vel[j] - vi) * (lap * inv_rho_j);
                 }
-                if TENSION {
+                if TENSION && d > 0.0 {
                     grad_c += kernels.poly6_grad(r, r2) * inv_rho_j;
                     lap_c += kernels.poly6_lap(r2) * inv_rho_j;
                 }
             }
         }
-        let inv_rho = 1.0 / rho_i;
+        // Beyond itself, a particle sits on top of another: every kernel gradient vanishes there,
+        // so push the pair apart along the spiky gradient's finite limit, in opposite directions
+        // (antisymmetric, so momentum is kept) instead of letting them stick together forever.
+        if coincident > 1 {
+            for range in hash.neighbor_ranges(xi) {
+                for j in range {
+                    if j != i && (xi - pos[j]).length_squared() <= coincident2 {
+                        let dir = if i < j { -Vec2::X } else { Vec2::X };
+                        f_press -= kernels.spiky_grad_limit(dir) * (p_over_rho2 + pressure_term[j]);
+                    }
+                }
+            }
+        }
+        let inv_rho = inv_density[i];
         let mut total = params.gravity + f_press * (m * params.pressure_scale);
         let b = walls.map(|w| w.boundary_terms(xi, kernels)).unwrap_or_default();
         if rho_i >= params.rest_density && b.share == 0.0 {
@@ -279,7 +318,12 @@ pub fn force_chunk<const VISCOUS: bool, const TENSION: bool>(
             }
         }
         *a = total;
+        moment.max_speed = moment.max_speed.max(vi.length_squared());
+        moment.max_accel = moment.max_accel.max(total.length_squared());
+        moment.max_density = moment.max_density.max(rho_i);
     }
+    moment.max_speed = moment.max_speed.sqrt();
+    moment.max_accel = moment.max_accel.sqrt();
     moment
 }
 
@@ -296,6 +340,14 @@ pub fn compute_density(
     for_chunks2(threads, &mut store.density, &mut store.pressure, |start, d, p| {
         density_chunk(params, &kernels, hash, walls, pos, start, d, p)
     });
+    let (density, pressure) = (&store.density, &store.pressure);
+    for_chunks2(threads, &mut store.inv_density, &mut store.pressure_term, |start, inv, term| {
+        for (k, (inv, term)) in inv.iter_mut().zip(term.iter_mut()).enumerate() {
+            // Densities include the self term, so ρ ≥ m W(0) > 0 and 1/ρ is safe.
+            *inv = 1.0 / density[start + k];
+            *term = pressure[start + k] * *inv * *inv;
+        }
+    });
 }
 
 /// The force pass over the whole store: writes `acc` and returns the gradient moment measured
@@ -306,25 +358,18 @@ pub fn compute_forces(
     hash: &SpatialHash,
     walls: Option<&WallSet>,
     store: &mut ParticleStore,
-) -> GradientMoment {
+) -> ForceReport {
     let kernels = Kernels::new(params.h);
-    let ParticleStore { pos, vel, acc, density, pressure, .. } = store;
-    let view = (&pos[..], &vel[..], &density[..], &pressure[..]);
+    let ParticleStore { pos, vel, acc, density, inv_density, pressure_term, .. } = store;
+    let view = ForceInputs { pos, vel, density, inv_density, pressure_term };
     let viscous = params.viscosity > 0.0;
     let tension = params.surface_tension > 0.0;
-    type Chunk = fn(
-        &SphParams,
-        &Kernels,
-        &SpatialHash,
-        Option<&WallSet>,
-        (&[Vec2], &[Vec2], &[f32], &[f32]),
-        usize,
-        &mut [Vec2],
-    ) -> GradientMoment;
+    type Chunk =
+        fn(&SphParams, &Kernels, &SpatialHash, Option<&WallSet>, ForceInputs, usize, &mut [Vec2]) -> ForceReport;
     let mut run = |f: Chunk| {
         map_chunks(threads, &mut acc[..], |start, a| f(params, &kernels, hash, walls, view, start, a))
             .into_iter()
-            .fold(GradientMoment::default(), GradientMoment::add)
+            .fold(ForceReport::default(), ForceReport::add)
     };
     match (viscous, tension) {
         (false, false) => run(force_chunk::<false, false>),
@@ -337,14 +382,15 @@ pub fn compute_forces(
 /// Symplectic Euler: v += Δt a, then x += Δt v; the old position is kept for collision.
 pub fn integrate(threads: Threads, store: &mut ParticleStore, dt: f32) {
     let ParticleStore { pos, vel, prev, acc, .. } = store;
-    prev.copy_from_slice(pos);
-    let acc = &acc[..];
-    for_chunks2(threads, &mut pos[..], &mut vel[..], |start, x, v| {
+    let (pos, acc) = (&pos[..], &acc[..]);
+    // Writes the new position into `prev`, then swaps, so old and new each cost one pass.
+    for_chunks2(threads, &mut prev[..], &mut vel[..], |start, x, v| {
         for (k, (x, v)) in x.iter_mut().zip(v.iter_mut()).enumerate() {
             *v += acc[start + k] * dt;
-            *x += *v * dt;
+            *x = pos[start + k] + *v * dt;
         }
     });
+    std::mem::swap(&mut store.pos, &mut store.prev);
 }
 
 #[cfg(test)]
@@ -430,7 +476,7 @@ mod tests {
         let expected = Kernels::new(h).lattice_poly6_moment(dx * 0.99) * (dx * dx) / (dx * dx * 0.99 * 0.99);
         let measured = (m.sum / f64::from(m.count)) as f32;
         assert!((measured - expected).abs() < 0.03 * expected, "{measured} vs {expected}");
-        assert!(GradientMoment::default().scale_or(0.9) == 0.9);
+        assert!(ForceReport::default().scale_or(0.9) == 0.9);
     }
 
     #[test]
