@@ -71,14 +71,20 @@ pub struct Summary {
 /// A window-less App with the fluid and scene plugins, each `update()` one 60 Hz frame.
 pub fn create_app() -> App {
     let mut app = App::new();
-    app.add_plugins((MinimalPlugins, FluidPlugin, ScenePlugin))
-        .insert_resource(Time::<Fixed>::from_seconds(FRAME))
-        .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(FRAME)));
+    app.add_plugins((MinimalPlugins, FluidPlugin, ScenePlugin));
+    set_frame(&mut app, FRAME);
     app.finish();
     app.cleanup();
     // The first update only starts the clocks (zero delta, no fixed step).
     app.update();
     app
+}
+
+/// Sets the frame time the app advances per `update()` (s).
+fn set_frame(app: &mut App, seconds: f64) {
+    let d = Duration::from_secs_f64(seconds);
+    app.world_mut().resource_mut::<Time<Fixed>>().set_timestep(d);
+    app.insert_resource(TimeUpdateStrategy::ManualDuration(d));
 }
 
 /// Runs `opts.scene` for `opts.seconds` simulated seconds and returns the app and summary.
@@ -91,8 +97,13 @@ pub fn run(opts: &RunOptions) -> (App, Summary) {
     // Time can stall only if the state diverged (the bound collapses); stop instead of spinning.
     let max_frames = (opts.seconds / FRAME).ceil() as u64 * 4 + 16;
     for _ in 0..max_frames {
-        if app.world().resource::<FluidCounters>().sim_time >= opts.seconds - 1e-9 {
+        let left = opts.seconds - app.world().resource::<FluidCounters>().sim_time;
+        if left <= 1e-9 {
             break;
+        }
+        if left < FRAME {
+            // The last frame covers exactly what is left, so the run ends at S, not past it.
+            set_frame(&mut app, left);
         }
         app.update();
         if opts.progress && last_report.elapsed() >= Duration::from_secs(1) {

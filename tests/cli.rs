@@ -51,7 +51,8 @@ fn headless_json_summary_has_every_field() {
     assert_eq!(v["scene"], "dam-break");
     assert_eq!(v["escaped"], 0);
     assert_eq!(v["nonfinite"], 0);
-    assert!(v["sim_seconds"].as_f64().unwrap() >= 0.1 - 1e-6);
+    // The run covers exactly the simulated time asked for, not a frame more.
+    assert!((v["sim_seconds"].as_f64().unwrap() - 0.1).abs() < 1e-6, "{}", v["sim_seconds"]);
     let n = v["particles"].as_u64().unwrap() as usize;
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = text.lines();

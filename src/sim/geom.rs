@@ -12,6 +12,12 @@ pub struct Aabb {
     pub max: Vec2,
 }
 
+impl std::fmt::Display for Aabb {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "({}, {})..({}, {})", self.min.x, self.min.y, self.max.x, self.max.y)
+    }
+}
+
 impl Aabb {
     /// The rectangle spanned by two corners, in any order.
     pub fn from_corners(a: Vec2, b: Vec2) -> Self {

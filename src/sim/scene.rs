@@ -222,7 +222,7 @@ impl Scene {
     /// Checks every value; the message names the first bad one.
     pub fn validate(&self) -> Result<(), SceneError> {
         if !self.domain.is_valid() || self.domain.size().min_element() <= 0.0 {
-            return err(format!("domain must be a finite box of positive size, got {:?}", self.domain));
+            return err(format!("domain must be a finite box of positive size, got {}", self.domain));
         }
         if !self.gravity.is_finite() || self.gravity.length() > 1e4 {
             return err(format!("gravity must be finite and at most 1e4 m/s², got {}", self.gravity));
@@ -235,10 +235,10 @@ impl Scene {
         }
         let inside = |what: &str, k: usize, r: &Aabb| -> Result<(), SceneError> {
             if !r.is_valid() {
-                return err(format!("{what}[{k}] must have finite corners with min <= max, got {r:?}"));
+                return err(format!("{what}[{k}] must have finite corners with min <= max, got {r}"));
             }
             if !(self.domain.contains(r.min) && self.domain.contains(r.max)) {
-                return err(format!("{what}[{k}] {r:?} lies outside the domain {:?}", self.domain));
+                return err(format!("{what}[{k}] {r} lies outside the domain {}", self.domain));
             }
             Ok(())
         };
