@@ -4,6 +4,7 @@
 use crate::fluid::{FluidConfig, FluidCounters, FluidPlugin, Particles};
 use crate::scene::{ScenePlugin, SceneSources, load_scene};
 use crate::sim::scene::Scene;
+use crate::sim::stats::FluidStats;
 use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
 use serde::Serialize;
@@ -32,8 +33,6 @@ pub struct RunOptions {
 pub struct Summary {
     /// Scene name.
     pub scene: String,
-    /// Particles at the end.
-    pub particles: usize,
     /// Simulated seconds covered.
     pub sim_seconds: f64,
     /// Fixed steps.
@@ -46,22 +45,12 @@ pub struct Summary {
     pub wall_seconds: f64,
     /// Σ particles over substeps per wall second.
     pub particle_steps_per_second: f64,
-    /// Mean compression (1).
-    pub mean_density_error: f32,
-    /// Largest compression (1).
-    pub max_density_error: f32,
-    /// Fastest particle (m/s).
-    pub max_speed: f32,
-    /// Kinetic energy (J per metre of depth).
-    pub kinetic_energy: f64,
-    /// Compression energy (J per metre of depth).
-    pub compression_energy: f64,
-    /// Particles inside a wall or outside the domain.
-    pub escaped: usize,
-    /// Particles with a non-finite value.
-    pub nonfinite: usize,
-    /// Rightmost particle x (m): the surge front of a dam break.
-    pub front_x: f32,
+    /// The fluid's health at the end: particles, density error, speed, energies, escaped and
+    /// non-finite counts (flattened into the JSON object).
+    #[serde(flatten)]
+    pub stats: FluidStats,
+    /// Rightmost particle x (m): the surge front of a dam break; `null` with no particles.
+    pub front_x: Option<f32>,
     /// Particles emitted by sources.
     pub emitted: u64,
     /// Particles drained by sinks.
@@ -129,21 +118,14 @@ pub fn summarize(world: &World, scene: &str, wall_seconds: f64) -> Summary {
     let sources = world.resource::<SceneSources>();
     Summary {
         scene: scene.to_string(),
-        particles: particles.len(),
         sim_seconds: c.sim_time,
         steps: c.steps,
         substeps: c.substeps,
         capped_steps: c.capped_steps,
         wall_seconds,
         particle_steps_per_second: if wall_seconds > 0.0 { c.particle_steps as f64 / wall_seconds } else { 0.0 },
-        mean_density_error: stats.mean_density_error,
-        max_density_error: stats.max_density_error,
-        max_speed: stats.max_speed,
-        kinetic_energy: stats.kinetic_energy,
-        compression_energy: stats.compression_energy,
-        escaped: stats.escaped,
-        nonfinite: stats.nonfinite,
-        front_x: particles.pos.iter().map(|p| p.x).fold(f32::NEG_INFINITY, f32::max),
+        stats,
+        front_x: particles.pos.iter().map(|p| p.x).reduce(f32::max),
         emitted: sources.emitted,
         drained: sources.drained,
     }

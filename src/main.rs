@@ -104,12 +104,12 @@ fn headless_command(
     }
     eprintln!(
         "{} particles, {:.3} s simulated in {:.2} s ({:.2} M particle-steps/s), {} escaped, {} non-finite",
-        summary.particles,
+        summary.stats.particles,
         summary.sim_seconds,
         summary.wall_seconds,
         summary.particle_steps_per_second / 1e6,
-        summary.escaped,
-        summary.nonfinite
+        summary.stats.escaped,
+        summary.stats.nonfinite
     );
     if json {
         println!("{}", serde_json::to_string(&summary).map_err(|e| e.to_string())?);

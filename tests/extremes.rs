@@ -20,7 +20,7 @@ fn total_energy(app: &App) -> f64 {
     let g = f64::from(-rt.params.gravity.y);
     let m = f64::from(rt.params.mass);
     let s = summary(app);
-    s.kinetic_energy + s.compression_energy + p.pos.iter().map(|q| m * g * f64::from(q.y)).sum::<f64>()
+    s.stats.kinetic_energy + s.stats.compression_energy + p.pos.iter().map(|q| m * g * f64::from(q.y)).sum::<f64>()
 }
 
 /// Runs `seconds` and checks health and the energy bound.
@@ -30,8 +30,12 @@ fn run_checked(app: &mut App, seconds: f64, what: &str) {
     run_for(app, seconds);
     let s = summary(app);
     assert_healthy(&s, what);
-    assert_eq!(s.particles, n0, "{what}: particle count changed");
-    assert!(s.kinetic_energy <= 1.05 * e0 + 1e-9, "{what}: kinetic energy {} > initial energy {e0}", s.kinetic_energy);
+    assert_eq!(s.stats.particles, n0, "{what}: particle count changed");
+    assert!(
+        s.stats.kinetic_energy <= 1.05 * e0 + 1e-9,
+        "{what}: kinetic energy {} > initial energy {e0}",
+        s.stats.kinetic_energy
+    );
 }
 
 fn dam(n: usize, edit: impl FnOnce(&mut Scene)) -> App {

@@ -59,7 +59,7 @@ fn dam_break_front_follows_martin_and_moyce() {
         // Step frame by frame and interpolate the front between the frames around T.
         loop {
             let t = app.world().resource::<FluidCounters>().sim_time;
-            let front = f64::from(summary(&app).front_x);
+            let front = f64::from(summary(&app).front_x.expect("particles"));
             if t >= t_goal {
                 let z = match prev {
                     Some((t0, f0)) if t > t0 => f0 + (front - f0) * (t_goal - t0) / (t - t0),
@@ -77,7 +77,7 @@ fn dam_break_front_follows_martin_and_moyce() {
         }
         let s = summary(&app);
         assert_healthy(&s, "dam break");
-        assert_eq!(s.particles, n0, "no particle lost");
+        assert_eq!(s.stats.particles, n0, "no particle lost");
     }
     assert_eq!(checked, 3);
 }
@@ -113,14 +113,14 @@ fn hydrostatic_tank_settles_to_rho_g_d() {
     }
     let s = summary(&app);
     assert_healthy(&s, "hydrostatic");
-    assert!(s.mean_density_error < 0.03, "mean density error {}", s.mean_density_error);
+    assert!(s.stats.mean_density_error < 0.03, "mean density error {}", s.stats.mean_density_error);
     println!("mid-depth ({mid:.3} m) pressure {measured:.0} Pa vs ρ₀ g d = {expected:.0} Pa; {s:?}");
     assert!((measured - expected).abs() <= 0.10 * expected, "{measured} vs {expected}");
     // The depth is the fill's: what settling and packing took off the top is under 12 %.
     assert!(expected > 0.88 * 1000.0 * 9.81 * 0.5, "{expected}");
     // At rest: the RMS speed, from the kinetic energy, is a few mm/s.
     let mass = app.world().resource::<mazeflow::fluid::FluidRuntime>().params.mass;
-    let v_rms = (2.0 * s.kinetic_energy / (f64::from(mass) * s.particles as f64)).sqrt();
+    let v_rms = (2.0 * s.stats.kinetic_energy / (f64::from(mass) * s.stats.particles as f64)).sqrt();
     assert!(v_rms < 0.03, "settled: RMS speed {v_rms} m/s");
 }
 
@@ -157,7 +157,7 @@ fn a_wall_spawned_over_water_moves_particles_out_not_away() {
     app.update();
     let s = summary(&app);
     assert_healthy(&s, "after the new wall");
-    assert_eq!(s.particles, n);
+    assert_eq!(s.stats.particles, n);
     assert!(app.world().resource::<FluidCounters>().relocated > 0);
 }
 

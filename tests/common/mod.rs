@@ -57,7 +57,7 @@ pub fn summary(app: &App) -> Summary {
 
 /// Asserts the state every run must keep: finite, nothing inside a wall or out of the domain.
 pub fn assert_healthy(s: &Summary, what: &str) {
-    assert_eq!(s.nonfinite, 0, "{what}: non-finite particles");
-    assert_eq!(s.escaped, 0, "{what}: escaped particles");
-    assert!(s.kinetic_energy.is_finite(), "{what}: kinetic energy {}", s.kinetic_energy);
+    assert_eq!(s.stats.nonfinite, 0, "{what}: non-finite particles");
+    assert_eq!(s.stats.escaped, 0, "{what}: escaped particles");
+    assert!(s.stats.kinetic_energy.is_finite(), "{what}: kinetic energy {}", s.stats.kinetic_energy);
 }
