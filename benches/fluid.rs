@@ -6,8 +6,9 @@
 use bevy::tasks::{ComputeTaskPool, TaskPool};
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use mazeflow::sim::kernels::Kernels;
+use mazeflow::sim::particles::ParticleStore;
 use mazeflow::sim::scene::Scene;
-use mazeflow::sim::wcsph::{CHUNK, Threads, compute_density, density_chunk};
+use mazeflow::sim::wcsph::{CHUNK, DensityOut, Threads, compute_density, density_chunk};
 use mazeflow::sim::{Simulation, build_hash};
 use std::hint::black_box;
 
@@ -58,12 +59,17 @@ fn density_pools(c: &mut Criterion) {
             let (params, hash, walls) = (&sim.params, &sim.hash, Some(&sim.walls));
             let store = &mut sim.store;
             b.iter(|| {
-                let pos = &store.pos;
+                let ParticleStore { pos, density, pressure, inv_density, pressure_term, .. } = &mut *store;
+                let pos = &*pos;
                 pool.scope(|s| {
-                    for (k, (d, p)) in store.density.chunks_mut(CHUNK).zip(store.pressure.chunks_mut(CHUNK)).enumerate()
-                    {
+                    let outs = density
+                        .chunks_mut(CHUNK)
+                        .zip(pressure.chunks_mut(CHUNK))
+                        .zip(inv_density.chunks_mut(CHUNK).zip(pressure_term.chunks_mut(CHUNK)));
+                    for (k, ((density, pressure), (inv_density, pressure_term))) in outs.enumerate() {
                         let kernels = &kernels;
-                        s.spawn(async move { density_chunk(params, kernels, hash, walls, pos, k * CHUNK, d, p) });
+                        let out = DensityOut { density, pressure, inv_density, pressure_term };
+                        s.spawn(async move { density_chunk(params, kernels, hash, walls, pos, k * CHUNK, out) });
                     }
                 });
             });

@@ -29,7 +29,7 @@ use glam::Vec2;
 use rayon::prelude::*;
 
 /// Particles per parallel work item: large enough to amortise scheduling, small enough to balance.
-pub const CHUNK: usize = 512;
+pub const CHUNK: usize = 256;
 
 /// Threads a pass runs on.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -174,10 +174,22 @@ pub fn for_chunks2<A: Send, B: Send>(
     }
 }
 
-/// Density and pressure of the particles in slots `start..start + density.len()`. With `walls`,
-/// the walls lend the density of the kernel share they hide (fluid at rest behind them), so
-/// particles near a wall are not under-dense and do not pile up against it.
-#[allow(clippy::too_many_arguments)]
+/// What the density pass writes for one chunk of slots.
+pub struct DensityOut<'a> {
+    /// Density ρ (kg/m³).
+    pub density: &'a mut [f32],
+    /// Pressure p (Pa).
+    pub pressure: &'a mut [f32],
+    /// 1/ρ (m³/kg).
+    pub inv_density: &'a mut [f32],
+    /// p/ρ² (m⁵/(kg·s²)).
+    pub pressure_term: &'a mut [f32],
+}
+
+/// Density and pressure (and 1/ρ, p/ρ² for the force pass) of the particles in slots
+/// `start..start + out.density.len()`. With `walls`, the walls lend the density of the kernel
+/// share they hide (fluid at rest behind them), so particles near a wall are not under-dense
+/// and do not pile up against it.
 pub fn density_chunk(
     params: &SphParams,
     kernels: &Kernels,
@@ -185,10 +197,9 @@ pub fn density_chunk(
     walls: Option<&WallSet>,
     pos: &[Vec2],
     start: usize,
-    density: &mut [f32],
-    pressure: &mut [f32],
+    out: DensityOut,
 ) {
-    for (k, (rho, p)) in density.iter_mut().zip(pressure.iter_mut()).enumerate() {
+    for k in 0..out.density.len() {
         let xi = pos[start + k];
         let mut sum = 0.0;
         // The self term is included through the loop (j = i at r = 0).
@@ -202,8 +213,14 @@ pub fn density_chunk(
         }
         sum *= c;
         let wall = walls.map_or(0.0, |w| w.boundary_terms(xi, kernels).share);
-        *rho = params.mass * sum + params.rest_density * wall;
-        *p = params.pressure(*rho);
+        let rho = params.mass * sum + params.rest_density * wall;
+        let p = params.pressure(rho);
+        // The self term keeps ρ ≥ m W(0) > 0, so 1/ρ is safe.
+        let inv = 1.0 / rho;
+        out.density[k] = rho;
+        out.pressure[k] = p;
+        out.inv_density[k] = inv;
+        out.pressure_term[k] = p * inv * inv;
     }
 }
 
@@ -241,6 +258,8 @@ pub fn force_chunk<const VISCOUS: bool, const TENSION: bool>(
     let m = params.mass;
     let coincident2 = (COINCIDENT_FRACTION * kernels.h).powi(2);
     let (grad_factor, visc_factor) = (kernels.poly6_grad_factor(), kernels.visc_lap_factor());
+    // Neighbour indices of the particle in hand, reused across the chunk.
+    let mut near: Vec<u32> = Vec::with_capacity(64);
     // Guard the colour-field normal: normalise only above 1 % of its natural scale 1/h.
     let normal_threshold = 0.01 / kernels.h;
     for (k, a) in acc.iter_mut().enumerate() {
@@ -253,25 +272,36 @@ pub fn force_chunk<const VISCOUS: bool, const TENSION: bool>(
         let mut lap_c = 0.0;
         let mut trace = 0.0;
         let mut coincident = 0u32;
+        // Two phases: gather the candidates within h without a branch (always write, advance by
+        // the test; about one in three passes), then do the real work on those alone. An
+        // unpredictable in-or-out branch per candidate cost as much as the arithmetic.
+        let mut count = 0;
         for range in hash.neighbor_ranges(xi) {
+            if near.len() < count + range.len() {
+                near.resize(count + range.len(), 0);
+            }
             let first = range.start;
-            // Branch-free over every candidate: max(h² − r², 0) zeroes each term beyond the
-            // support (and the gradient at r = 0), so no test mispredicts.
             for (off, &xj) in pos[range].iter().enumerate() {
-                let j = first + off;
-                let r = xi - xj;
+                near[count] = (first + off) as u32;
+                count += usize::from((xi - xj).length_squared() < kernels.h2);
+            }
+        }
+        {
+            for &j in &near[..count] {
+                let j = j as usize;
+                let r = xi - pos[j];
                 let r2 = r.length_squared();
-                let d = (kernels.h2 - r2).max(0.0);
+                let d = kernels.h2 - r2;
                 let w = grad_factor * d * d;
                 let inv_rho_j = inv_density[j];
                 f_press -= r * (w * (p_over_rho2 + pressure_term[j]));
                 trace -= r2 * w * inv_rho_j;
                 coincident += u32::from(r2 <= coincident2);
                 if VISCOUS {
-                    let lap = visc_factor * (kernels.h - r2.sqrt()).max(0.0);
+                    let lap = visc_factor * (kernels.h - r2.sqrt());
                     f_visc += (vel[j] - vi) * (lap * inv_rho_j);
                 }
-                if TENSION && d > 0.0 {
+                if TENSION {
                     grad_c += kernels.poly6_grad(r, r2) * inv_rho_j;
                     lap_c += kernels.poly6_lap(r2) * inv_rho_j;
                 }
@@ -336,18 +366,25 @@ pub fn compute_density(
     store: &mut ParticleStore,
 ) {
     let kernels = Kernels::new(params.h);
-    let pos = &store.pos;
-    for_chunks2(threads, &mut store.density, &mut store.pressure, |start, d, p| {
-        density_chunk(params, &kernels, hash, walls, pos, start, d, p)
-    });
-    let (density, pressure) = (&store.density, &store.pressure);
-    for_chunks2(threads, &mut store.inv_density, &mut store.pressure_term, |start, inv, term| {
-        for (k, (inv, term)) in inv.iter_mut().zip(term.iter_mut()).enumerate() {
-            // Densities include the self term, so ρ ≥ m W(0) > 0 and 1/ρ is safe.
-            *inv = 1.0 / density[start + k];
-            *term = pressure[start + k] * *inv * *inv;
-        }
-    });
+    let ParticleStore { pos, density, pressure, inv_density, pressure_term, .. } = store;
+    let run = |c: usize, ((density, pressure), (inv_density, pressure_term))| {
+        let out = DensityOut { density, pressure, inv_density, pressure_term };
+        density_chunk(params, &kernels, hash, walls, pos, c * CHUNK, out);
+    };
+    match threads {
+        Threads::Single => density
+            .chunks_mut(CHUNK)
+            .zip(pressure.chunks_mut(CHUNK))
+            .zip(inv_density.chunks_mut(CHUNK).zip(pressure_term.chunks_mut(CHUNK)))
+            .enumerate()
+            .for_each(|(c, s)| run(c, s)),
+        Threads::Rayon => density
+            .par_chunks_mut(CHUNK)
+            .zip(pressure.par_chunks_mut(CHUNK))
+            .zip(inv_density.par_chunks_mut(CHUNK).zip(pressure_term.par_chunks_mut(CHUNK)))
+            .enumerate()
+            .for_each(|(c, s)| run(c, s)),
+    }
 }
 
 /// The force pass over the whole store: writes `acc` and returns the gradient moment measured
