@@ -46,12 +46,6 @@ impl Aabb {
         p.x >= self.min.x && p.x <= self.max.x && p.y >= self.min.y && p.y <= self.max.y
     }
 
-    /// Whether `p` lies strictly inside.
-    #[inline]
-    pub fn contains_open(&self, p: Vec2) -> bool {
-        p.x > self.min.x && p.x < self.max.x && p.y > self.min.y && p.y < self.max.y
-    }
-
     /// Whether the closed rectangles share any point.
     pub fn overlaps(&self, other: &Aabb) -> bool {
         self.min.x <= other.max.x && other.min.x <= self.max.x && self.min.y <= other.max.y && other.min.y <= self.max.y

@@ -126,11 +126,6 @@ impl SpatialHash {
             self.cell_start[row + x0] as usize..self.cell_start[row + x1 + 1] as usize
         })
     }
-
-    /// Bytes held per particle (keys and order).
-    pub fn bytes_per_particle(&self) -> usize {
-        2 * std::mem::size_of::<u32>()
-    }
 }
 
 #[cfg(test)]

@@ -276,11 +276,6 @@ impl Kernels {
         sum as f32
     }
 
-    /// [`Kernels::lattice_moment`] of the spiky gradient.
-    pub fn lattice_spiky_moment(&self, dx: f32) -> f32 {
-        self.lattice_moment(dx, Kernels::spiky_grad)
-    }
-
     /// [`Kernels::lattice_moment`] of the poly6 gradient, the one the pressure force uses.
     pub fn lattice_poly6_moment(&self, dx: f32) -> f32 {
         self.lattice_moment(dx, |k, r, len| k.poly6_grad(r, len * len))
@@ -375,7 +370,7 @@ mod tests {
     fn spiky_lattice_moment_matches_reference() {
         // Σ_j V_j (x_j − x_i) ⊗ ∇_i W_spiky → identity: xx ≈ 0.886, 0.963, 0.985 at h/dx = 2, 3, 4.
         for (ratio, expected) in [(2.0f32, 0.886f32), (3.0, 0.963), (4.0, 0.985)] {
-            let moment = Kernels::new(ratio).lattice_spiky_moment(1.0);
+            let moment = Kernels::new(ratio).lattice_moment(1.0, Kernels::spiky_grad);
             assert!((moment - expected).abs() < 2e-3, "h/dx = {ratio}: {moment} vs {expected}");
         }
     }

@@ -19,7 +19,6 @@ pub mod timestep;
 pub mod walls;
 pub mod wcsph;
 
-use geom::Aabb;
 use glam::Vec2;
 use grid::SpatialHash;
 use particles::ParticleStore;
@@ -154,11 +153,6 @@ impl Simulation {
             self.substep();
         }
         self.clock.taken
-    }
-
-    /// The domain box.
-    pub fn domain(&self) -> Aabb {
-        self.walls.domain()
     }
 }
 

@@ -75,18 +75,6 @@ impl ParticleStore {
         self.pressure_term.swap_remove(i);
     }
 
-    /// Removes every particle.
-    pub fn clear(&mut self) {
-        self.pos.clear();
-        self.vel.clear();
-        self.prev.clear();
-        self.acc.clear();
-        self.density.clear();
-        self.pressure.clear();
-        self.inv_density.clear();
-        self.pressure_term.clear();
-    }
-
     /// Reorders position and velocity so slot `k` holds old particle `order[k]`; the other
     /// attributes are recomputed every substep and are left as scratch.
     pub fn reorder(&mut self, order: &[u32]) {

@@ -148,19 +148,9 @@ impl WallSet {
         (y0..=y1).any(|y| self.cell_start[y * self.nx + x0] != self.cell_start[y * self.nx + x1 + 1])
     }
 
-    /// The walls, without the domain.
-    pub fn walls(&self) -> &[Aabb] {
-        &self.walls
-    }
-
     /// The domain box.
     pub fn domain(&self) -> Aabb {
         self.domain
-    }
-
-    /// The distance particles are kept off surfaces (m).
-    pub fn offset(&self) -> f32 {
-        self.offset
     }
 
     /// Whether `p` is where no particle may be: inside a wall (its closed rectangle), outside the
