@@ -2,6 +2,7 @@
 
 use clap::{Parser, Subcommand};
 use mazeflow::headless::{self, RunOptions};
+use mazeflow::sim::maze::{Maze, MazeAlgorithm, MazeSettings};
 use mazeflow::sim::scene::Scene;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -44,6 +45,34 @@ enum Command {
         #[arg(long)]
         single_thread: bool,
     },
+    /// Generate a maze and print it with its statistics.
+    #[command(allow_negative_numbers = true)]
+    Maze {
+        /// Random seed.
+        #[arg(long, default_value_t = MazeSettings::default().seed)]
+        seed: u64,
+        /// Cells across (2..=200).
+        #[arg(long, default_value_t = MazeSettings::default().width)]
+        width: u32,
+        /// Cells down (2..=200).
+        #[arg(long, default_value_t = MazeSettings::default().height)]
+        height: u32,
+        /// Chance (0..=1) that an inner wall is left out.
+        #[arg(long, default_value_t = MazeSettings::default().threshold)]
+        threshold: f32,
+        /// Added to the threshold of horizontal walls, to encourage down-flow (-1..=1).
+        #[arg(long, default_value_t = MazeSettings::default().bias)]
+        bias: f32,
+        /// threshold (the seed's), backtracker or kruskal.
+        #[arg(long, default_value = "threshold")]
+        algorithm: String,
+        /// Show the raw result: do not open a path from entry to exit.
+        #[arg(long)]
+        no_guarantee: bool,
+        /// ascii or json.
+        #[arg(long, default_value = "ascii")]
+        format: String,
+    },
 }
 
 fn main() -> ExitCode {
@@ -65,6 +94,13 @@ fn main() -> ExitCode {
         Some(Command::Headless { scene, seconds, particles, json, dump, single_thread }) => {
             headless_command(&scene, seconds, particles, json, dump, single_thread)
         }
+        Some(Command::Maze { seed, width, height, threshold, bias, algorithm, no_guarantee, format }) => {
+            MazeAlgorithm::parse(&algorithm).and_then(|algorithm| {
+                let settings =
+                    MazeSettings { algorithm, width, height, threshold, bias, seed, guarantee_path: !no_guarantee };
+                maze_command(&settings, &format)
+            })
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -73,6 +109,44 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
     }
+}
+
+/// Prints a maze and its statistics as ASCII art or one JSON object.
+fn maze_command(settings: &MazeSettings, format: &str) -> Result<(), String> {
+    if !matches!(format, "ascii" | "json") {
+        return Err(format!("--format must be ascii or json, got '{format}'"));
+    }
+    settings.validate()?;
+    let maze = Maze::generate(settings);
+    let stats = maze.stats();
+    if format == "json" {
+        let rows = |walls: &[bool], n: usize| walls.chunks(n).map(<[bool]>::to_vec).collect::<Vec<_>>();
+        let out = serde_json::json!({
+            "width": maze.width,
+            "height": maze.height,
+            "seed": settings.seed,
+            "algorithm": settings.algorithm,
+            "entry": maze.entry,
+            "exit": maze.exit,
+            "horizontal": rows(&maze.horizontal, maze.width),
+            "vertical": rows(&maze.vertical, maze.width + 1),
+            "stats": stats,
+        });
+        println!("{out}");
+    } else {
+        print!("{maze}");
+        println!(
+            "solvable: {}, path {} cells (tortuosity {:.2}), {} uphill steps, {:.1} % dead ends, {:.1} % reachable, {} loops",
+            stats.solvable,
+            stats.path_length,
+            stats.tortuosity,
+            stats.uphill_steps,
+            stats.dead_ends_percent,
+            stats.reachable_percent,
+            stats.loops
+        );
+    }
+    Ok(())
 }
 
 /// A scene by name or path, at about `particles` particles if given.

@@ -110,3 +110,30 @@ fn bad_input_gets_one_clear_line_and_exit_code_2() {
     assert_one_line_error(&["headless", "--bogus"], "--bogus");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn maze_json_describes_the_grid_and_bad_settings_are_refused() {
+    let o = mazeflow(&["maze", "--width", "7", "--height", "5", "--seed", "9", "--format", "json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!((v["width"].as_u64(), v["height"].as_u64(), v["seed"].as_u64()), (Some(7), Some(5), Some(9)));
+    assert_eq!(v["algorithm"], "threshold");
+    let horizontal = v["horizontal"].as_array().unwrap();
+    let vertical = v["vertical"].as_array().unwrap();
+    assert_eq!(horizontal.len(), 6);
+    assert!(horizontal.iter().all(|r| r.as_array().unwrap().len() == 7));
+    assert_eq!(vertical.len(), 5);
+    assert!(vertical.iter().all(|r| r.as_array().unwrap().len() == 8));
+    let entry = v["entry"].as_u64().unwrap() as usize;
+    assert_eq!(horizontal[0][entry], false, "the entry is open");
+    assert_eq!(v["stats"]["solvable"], true);
+    // The same settings print the same maze.
+    let again = mazeflow(&["maze", "--width", "7", "--height", "5", "--seed", "9", "--format", "json"]);
+    assert_eq!(o.stdout, again.stdout);
+    assert_one_line_error(&["maze", "--width", "1"], "width");
+    assert_one_line_error(&["maze", "--height", "500"], "height");
+    assert_one_line_error(&["maze", "--threshold", "-0.5"], "threshold");
+    assert_one_line_error(&["maze", "--bias", "NaN"], "bias");
+    assert_one_line_error(&["maze", "--algorithm", "prim"], "algorithm");
+    assert_one_line_error(&["maze", "--format", "xml"], "--format");
+}

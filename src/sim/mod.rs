@@ -1,4 +1,5 @@
-//! The Bevy-free simulation core: plain Rust over glam, unit-tested on its own.
+//! The Bevy-free simulation core: plain Rust over glam, unit-tested on its own. Besides the
+//! fluid it holds the maze generator ([`maze`]).
 //!
 //! One substep runs the seed's stages in order, each a function here that the Bevy systems in
 //! [`crate::fluid`] call unchanged:
@@ -11,6 +12,7 @@
 pub mod geom;
 pub mod grid;
 pub mod kernels;
+pub mod maze;
 pub mod particles;
 pub mod scene;
 pub mod sources;
