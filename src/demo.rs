@@ -2,6 +2,7 @@
 //! Space pauses, R restarts the scene.
 
 use crate::fluid::FluidPlugin;
+use crate::maze::MazePlugin;
 use crate::render::RenderPlugin;
 use crate::scene::{ActiveScene, ScenePlugin, load_scene};
 use crate::sim::scene::Scene;
@@ -19,7 +20,7 @@ pub fn run(scene: Scene) {
         }),
         ..default()
     }))
-    .add_plugins((FluidPlugin, ScenePlugin, RenderPlugin))
+    .add_plugins((FluidPlugin, ScenePlugin, MazePlugin, RenderPlugin))
     .add_systems(Update, keys);
     load_scene(app.world_mut(), &scene);
     app.run();

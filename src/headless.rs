@@ -2,6 +2,7 @@
 //! with `MinimalPlugins`, stepped by hand at a fixed frame time.
 
 use crate::fluid::{FluidConfig, FluidCounters, FluidPlugin, Particles};
+use crate::maze::MazePlugin;
 use crate::scene::{ScenePlugin, SceneSources, load_scene};
 use crate::sim::scene::Scene;
 use crate::sim::stats::FluidStats;
@@ -55,12 +56,14 @@ pub struct Summary {
     pub emitted: u64,
     /// Particles drained by sinks.
     pub drained: u64,
+    /// Simulated time of the first drain (s); `null` if nothing drained.
+    pub first_drain_seconds: Option<f64>,
 }
 
 /// A window-less App with the fluid and scene plugins, each `update()` one 60 Hz frame.
 pub fn create_app() -> App {
     let mut app = App::new();
-    app.add_plugins((MinimalPlugins, FluidPlugin, ScenePlugin));
+    app.add_plugins((MinimalPlugins, FluidPlugin, ScenePlugin, MazePlugin));
     set_frame(&mut app, FRAME);
     app.finish();
     app.cleanup();
@@ -128,6 +131,7 @@ pub fn summarize(world: &World, scene: &str, wall_seconds: f64) -> Summary {
         front_x: particles.pos.iter().map(|p| p.x).reduce(f32::max),
         emitted: sources.emitted,
         drained: sources.drained,
+        first_drain_seconds: sources.first_drain,
     }
 }
 

@@ -1,8 +1,8 @@
 //! mazeflow's command line: the demo (no subcommand) and the headless runner.
 
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
 use mazeflow::headless::{self, RunOptions};
-use mazeflow::sim::maze::{Maze, MazeAlgorithm, MazeSettings};
+use mazeflow::sim::maze::{Maze, MazeAlgorithm, MazeLayout, MazeSettings, pour_scene};
 use mazeflow::sim::scene::Scene;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -16,9 +16,13 @@ struct Cli {
     /// The scene the demo opens on: a built-in name or a scene RON file.
     #[arg(long, default_value = "dam-break")]
     scene: String,
-    /// Set the spacing so the scene's fluid blocks hold about this many particles.
+    /// Set the spacing so the scene's fluid blocks hold about this many particles (for the
+    /// `maze` scene: how many stay live).
     #[arg(long)]
     particles: Option<usize>,
+    /// The maze of the `maze` scene.
+    #[command(flatten)]
+    maze: MazeArgs,
 }
 
 #[derive(Subcommand, Debug)]
@@ -26,7 +30,7 @@ enum Command {
     /// Run a scene without a window and report on it.
     #[command(allow_negative_numbers = true)]
     Headless {
-        /// A built-in scene (dam-break, hydrostatic) or a path to a scene RON file.
+        /// A built-in scene (dam-break, hydrostatic, maze) or a path to a scene RON file.
         #[arg(long, default_value = "dam-break")]
         scene: String,
         /// Simulated seconds to run.
@@ -44,35 +48,62 @@ enum Command {
         /// Run every pass on one thread.
         #[arg(long)]
         single_thread: bool,
+        /// The maze of the `maze` scene.
+        #[command(flatten)]
+        maze: MazeArgs,
     },
     /// Generate a maze and print it with its statistics.
     #[command(allow_negative_numbers = true)]
     Maze {
-        /// Random seed.
-        #[arg(long, default_value_t = MazeSettings::default().seed)]
-        seed: u64,
-        /// Cells across (2..=200).
-        #[arg(long, default_value_t = MazeSettings::default().width)]
-        width: u32,
-        /// Cells down (2..=200).
-        #[arg(long, default_value_t = MazeSettings::default().height)]
-        height: u32,
-        /// Chance (0..=1) that an inner wall is left out.
-        #[arg(long, default_value_t = MazeSettings::default().threshold)]
-        threshold: f32,
-        /// Added to the threshold of horizontal walls, to encourage down-flow (-1..=1).
-        #[arg(long, default_value_t = MazeSettings::default().bias)]
-        bias: f32,
-        /// threshold (the seed's), backtracker or kruskal.
-        #[arg(long, default_value = "threshold")]
-        algorithm: String,
-        /// Show the raw result: do not open a path from entry to exit.
-        #[arg(long)]
-        no_guarantee: bool,
+        #[command(flatten)]
+        maze: MazeArgs,
         /// ascii or json.
         #[arg(long, default_value = "ascii")]
         format: String,
     },
+}
+
+/// The maze's settings, for `mazeflow maze` and the `maze` scene.
+#[derive(Args, Debug)]
+struct MazeArgs {
+    /// Maze random seed.
+    #[arg(long, default_value_t = MazeSettings::default().seed)]
+    seed: u64,
+    /// Maze cells across (2..=200).
+    #[arg(long, default_value_t = MazeSettings::default().width)]
+    width: u32,
+    /// Maze cells down (2..=200).
+    #[arg(long, default_value_t = MazeSettings::default().height)]
+    height: u32,
+    /// Chance (0..=1) that an inner maze wall is left out.
+    #[arg(long, default_value_t = MazeSettings::default().threshold)]
+    threshold: f32,
+    /// Added to the threshold of horizontal walls, to encourage down-flow (-1..=1).
+    #[arg(long, default_value_t = MazeSettings::default().bias)]
+    bias: f32,
+    /// threshold (the seed's), backtracker or kruskal.
+    #[arg(long, default_value = "threshold")]
+    algorithm: String,
+    /// Show the raw maze: do not open a path from entry to exit.
+    #[arg(long)]
+    no_guarantee: bool,
+}
+
+impl MazeArgs {
+    /// The generator settings these flags ask for, checked.
+    fn settings(&self) -> Result<MazeSettings, String> {
+        let s = MazeSettings {
+            algorithm: MazeAlgorithm::parse(&self.algorithm)?,
+            width: self.width,
+            height: self.height,
+            threshold: self.threshold,
+            bias: self.bias,
+            seed: self.seed,
+            guarantee_path: !self.no_guarantee,
+        };
+        s.validate()?;
+        Ok(s)
+    }
 }
 
 fn main() -> ExitCode {
@@ -90,17 +121,19 @@ fn main() -> ExitCode {
         }
     };
     let result = match cli.command {
-        None => load(&cli.scene, cli.particles).map(mazeflow::demo::run),
-        Some(Command::Headless { scene, seconds, particles, json, dump, single_thread }) => {
-            headless_command(&scene, seconds, particles, json, dump, single_thread)
+        None => {
+            let scene = if cli.scene == "maze" {
+                maze_scene(&cli.maze, cli.particles)
+            } else {
+                load(&cli.scene, cli.particles)
+            };
+            scene.map(mazeflow::demo::run)
         }
-        Some(Command::Maze { seed, width, height, threshold, bias, algorithm, no_guarantee, format }) => {
-            MazeAlgorithm::parse(&algorithm).and_then(|algorithm| {
-                let settings =
-                    MazeSettings { algorithm, width, height, threshold, bias, seed, guarantee_path: !no_guarantee };
-                maze_command(&settings, &format)
-            })
+        Some(Command::Headless { scene, seconds, particles, json, dump, single_thread, maze }) => {
+            let scene = if scene == "maze" { maze_scene(&maze, particles) } else { load(&scene, particles) };
+            scene.and_then(|scene| headless_command(scene, seconds, json, dump, single_thread))
         }
+        Some(Command::Maze { maze, format }) => maze.settings().and_then(|s| maze_command(&s, &format)),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -116,9 +149,9 @@ fn maze_command(settings: &MazeSettings, format: &str) -> Result<(), String> {
     if !matches!(format, "ascii" | "json") {
         return Err(format!("--format must be ascii or json, got '{format}'"));
     }
-    settings.validate()?;
     let maze = Maze::generate(settings);
     let stats = maze.stats();
+    let layout = MazeLayout::pour(&maze);
     if format == "json" {
         let rows = |walls: &[bool], n: usize| walls.chunks(n).map(<[bool]>::to_vec).collect::<Vec<_>>();
         let out = serde_json::json!({
@@ -130,6 +163,8 @@ fn maze_command(settings: &MazeSettings, format: &str) -> Result<(), String> {
             "exit": maze.exit,
             "horizontal": rows(&maze.horizontal, maze.width),
             "vertical": rows(&maze.vertical, maze.width + 1),
+            "cell_size": layout.cell_size,
+            "origin": [layout.origin.x, layout.origin.y],
             "stats": stats,
         });
         println!("{out}");
@@ -158,10 +193,20 @@ fn load(scene: &str, particles: Option<usize>) -> Result<Scene, String> {
     Ok(scene)
 }
 
+/// The pour scene through the maze the flags describe, keeping about `particles` live (3000).
+fn maze_scene(args: &MazeArgs, particles: Option<usize>) -> Result<Scene, String> {
+    let n = particles.unwrap_or(3000);
+    if !(1..=200_000).contains(&n) {
+        return Err(format!("--particles must be within 1..=200000 for the maze scene, got {n}"));
+    }
+    let scene = pour_scene(&Maze::generate(&args.settings()?), n);
+    scene.validate().map_err(|e| e.to_string())?;
+    Ok(scene)
+}
+
 fn headless_command(
-    scene: &str,
+    scene: Scene,
     seconds: f64,
-    particles: Option<usize>,
     json: bool,
     dump: Option<PathBuf>,
     single_thread: bool,
@@ -169,7 +214,6 @@ fn headless_command(
     if !(seconds.is_finite() && seconds > 0.0 && seconds <= 1e4) {
         return Err(format!("--seconds must be within (0, 10000], got {seconds}"));
     }
-    let scene = load(scene, particles)?;
     eprintln!("mazeflow headless: scene '{}', {seconds} s", scene.name);
     let opts = RunOptions { scene, seconds, parallel: !single_thread, progress: true };
     let (app, summary) = headless::run(&opts);

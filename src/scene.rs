@@ -4,7 +4,7 @@
 //! fills the fluid blocks and installs the scene's sources. Sources run in `FixedUpdate` before
 //! [`FluidStep`], and every particle they add or remove is counted.
 
-use crate::fluid::{FluidConfig, FluidDomain, FluidStep, Particles, Wall, WallCollider, runtime};
+use crate::fluid::{FluidConfig, FluidCounters, FluidDomain, FluidStep, Particles, Wall, WallCollider, runtime};
 use crate::sim::{Simulation, geom::Aabb, scene::Scene, sources::EmitterState};
 use bevy::prelude::*;
 
@@ -21,6 +21,8 @@ pub struct SceneSources {
     pub emitted: u64,
     /// Particles removed by sinks so far.
     pub drained: u64,
+    /// Simulated time of the first drain (s).
+    pub first_drain: Option<f64>,
 }
 
 /// The scene loaded last.
@@ -30,9 +32,14 @@ pub struct ActiveScene(pub Scene);
 /// Scene loading and sources.
 pub struct ScenePlugin;
 
+/// The emitters and sinks, run each fixed step before the fluid.
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct SourceSystems;
+
 impl Plugin for ScenePlugin {
     fn build(&self, app: &mut App) {
-        app.init_resource::<SceneSources>().add_systems(FixedUpdate, run_sources.before(FluidStep));
+        app.init_resource::<SceneSources>()
+            .add_systems(FixedUpdate, run_sources.in_set(SourceSystems).before(FluidStep));
     }
 }
 
@@ -61,18 +68,23 @@ pub fn load_scene(world: &mut World, scene: &Scene) {
         spacing: scene.spacing,
         emitted: 0,
         drained: 0,
+        first_drain: None,
     });
     world.insert_resource(ActiveScene(scene.clone()));
 }
 
 fn run_sources(
     time: Res<Time>,
+    counters: Res<FluidCounters>,
     collider: Res<WallCollider>,
     mut sources: ResMut<SceneSources>,
     mut particles: ResMut<Particles>,
 ) {
     let drained = crate::sim::sources::drain(&mut particles.0, &sources.sinks) as u64;
     sources.drained += drained;
+    if drained > 0 && sources.first_drain.is_none() {
+        sources.first_drain = Some(counters.sim_time);
+    }
     let Some(walls) = &collider.0 else { return };
     let dt = time.delta_secs();
     let spacing = sources.spacing;

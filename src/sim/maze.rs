@@ -6,6 +6,9 @@
 //! Reproducible on every machine: a `u64` seed, ChaCha8, integer comparisons and a fixed wall
 //! order. Rows count from the top (row 0) and columns from the left.
 
+use super::geom::Aabb;
+use super::scene::{Emitter, Scene, Sink, SolverSettings};
+use glam::Vec2;
 use rand::{Rng, RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -369,6 +372,104 @@ impl Maze {
         }
         h
     }
+}
+
+/// Where a maze sits in the world (m, y up).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct MazeLayout {
+    /// Edge of a cell (m).
+    pub cell_size: f32,
+    /// Thickness of every wall (m): at least the kernel support, so no pressure reaches through.
+    pub wall_thickness: f32,
+    /// World position of the top-left corner of cell (0, 0) (m).
+    pub origin: Vec2,
+}
+
+/// Cell edge of the pour scene (m).
+pub const POUR_CELL: f32 = 0.25;
+/// Particle spacing of the pour scene (m); h = 2 dx equals the wall thickness.
+pub const POUR_SPACING: f32 = 0.025;
+/// Free space above the maze for the emitter, and below it for the sink (m).
+const POUR_TOP: f32 = 0.75;
+const POUR_BOTTOM: f32 = 0.5;
+
+impl MazeLayout {
+    /// The pour scene's layout for a maze: the maze centred in its domain with room above and
+    /// below (see [`pour_scene`]).
+    pub fn pour(maze: &Maze) -> Self {
+        let t = 2.0 * POUR_SPACING;
+        Self {
+            cell_size: POUR_CELL,
+            wall_thickness: t,
+            origin: Vec2::new(t, POUR_BOTTOM + maze.height as f32 * POUR_CELL),
+        }
+    }
+
+    /// The world rectangle of cell (col, row).
+    pub fn cell(&self, col: usize, row: usize) -> Aabb {
+        let c = self.cell_size;
+        let min = self.origin + Vec2::new(col as f32 * c, -((row + 1) as f32) * c);
+        Aabb { min, max: min + Vec2::splat(c) }
+    }
+}
+
+impl Maze {
+    /// Every wall as a rectangle laid out by `layout`, each segment reaching half a thickness
+    /// past its ends so walls overlap at the joints and leave no gap.
+    pub fn wall_rects(&self, layout: &MazeLayout) -> Vec<Aabb> {
+        let (w, h) = (self.width, self.height);
+        let half = Vec2::splat(layout.wall_thickness / 2.0);
+        let corner = |col: usize, row: usize| layout.origin + Vec2::new(col as f32, -(row as f32)) * layout.cell_size;
+        let mut rects = Vec::new();
+        for row in 0..=h {
+            for col in (0..w).filter(|&c| self.horizontal[row * w + c]) {
+                rects.push(Aabb::from_corners(corner(col, row) - half, corner(col + 1, row) + half));
+            }
+        }
+        for row in 0..h {
+            for col in (0..=w).filter(|&c| self.vertical[row * (w + 1) + c]) {
+                rects.push(Aabb::from_corners(corner(col, row) + half, corner(col, row + 1) - half));
+            }
+        }
+        rects
+    }
+}
+
+/// The pour scene: water poured from above the entry, winding down the maze, drained below
+/// the exit and poured in again, so about `particles` particles stay live.
+pub fn pour_scene(maze: &Maze, particles: usize) -> Scene {
+    let layout = MazeLayout::pour(maze);
+    let t = layout.wall_thickness;
+    let width = maze.width as f32 * layout.cell_size + 2.0 * t;
+    let height = POUR_BOTTOM + maze.height as f32 * layout.cell_size + POUR_TOP;
+    let domain = Aabb { min: Vec2::ZERO, max: Vec2::new(width, height) };
+    let entry = layout.cell(maze.entry, 0);
+    let top = layout.origin.y;
+    let emitter = Aabb {
+        min: Vec2::new(entry.min.x + t, top + 0.25),
+        max: Vec2::new(entry.max.x - t, top + 0.25 + 2.0 * POUR_SPACING),
+    };
+    Scene {
+        name: "maze".into(),
+        domain,
+        gravity: Vec2::new(0.0, -9.81),
+        spacing: POUR_SPACING,
+        fluid: vec![],
+        walls: maze.wall_rects(&layout).into_iter().map(|r| clip(r, &domain)).collect(),
+        emitters: vec![Emitter {
+            area: emitter,
+            rate: 600.0,
+            velocity: Vec2::new(0.0, -1.0),
+            max_live: Some(particles),
+        }],
+        sinks: vec![Sink { area: Aabb { min: Vec2::ZERO, max: Vec2::new(width, 0.2) } }],
+        solver: SolverSettings { k_gas: 3.0e5, viscosity: 5.0, ..SolverSettings::default() },
+    }
+}
+
+/// `r` cut to `domain` (border walls would poke half a thickness out of it).
+fn clip(r: Aabb, domain: &Aabb) -> Aabb {
+    Aabb { min: r.min.clamp(domain.min, domain.max), max: r.max.clamp(domain.min, domain.max) }
 }
 
 /// What the water faces in a maze.

@@ -49,6 +49,10 @@ pub struct Emitter {
     /// Initial velocity (m/s).
     #[serde(default)]
     pub velocity: Vec2,
+    /// Emit only while fewer particles than this are live, so drained water is poured in again
+    /// and the count stays bounded. Default: no limit.
+    #[serde(default)]
+    pub max_live: Option<usize>,
 }
 
 /// A drain: particles inside its rectangle are removed and counted.
@@ -355,7 +359,14 @@ mod tests {
             ),
             (Box::new(|s| s.spacing = 1e-5), "limit"),
             (
-                Box::new(|s| s.emitters.push(Emitter { area: s.fluid[0], rate: f32::INFINITY, velocity: Vec2::ZERO })),
+                Box::new(|s| {
+                    s.emitters.push(Emitter {
+                        area: s.fluid[0],
+                        rate: f32::INFINITY,
+                        velocity: Vec2::ZERO,
+                        max_live: None,
+                    })
+                }),
                 "rate",
             ),
         ];

@@ -27,8 +27,11 @@ impl EmitterState {
     /// through its sites and skipping blocked ones; returns how many were added.
     pub fn emit(&mut self, dt: f32, spacing: f32, store: &mut ParticleStore, walls: &WallSet) -> usize {
         self.owed += self.emitter.rate * dt.max(0.0);
-        let due = self.owed.floor();
+        let mut due = self.owed.floor();
         self.owed -= due;
+        if let Some(cap) = self.emitter.max_live {
+            due = due.min(cap.saturating_sub(store.len()) as f32);
+        }
         let area = self.emitter.area;
         let nx = ((area.size().x / spacing).floor() as usize).max(1);
         let ny = ((area.size().y / spacing).floor() as usize).max(1);
@@ -69,7 +72,7 @@ mod tests {
         let domain = Aabb::from_corners(Vec2::ZERO, Vec2::splat(1.0));
         let walls = WallSet::new(domain, vec![], 0.05, 1e-5);
         let area = Aabb::from_corners(Vec2::new(0.4, 0.8), Vec2::new(0.6, 0.9));
-        let mut e = EmitterState::new(Emitter { area, rate: 1000.0, velocity: Vec2::new(0.0, -1.0) });
+        let mut e = EmitterState::new(Emitter { area, rate: 1000.0, velocity: Vec2::new(0.0, -1.0), max_live: None });
         let mut store = ParticleStore::default();
         let mut total = 0;
         for _ in 0..60 {

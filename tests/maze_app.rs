@@ -1,0 +1,66 @@
+//! The maze plugin in a headless App: water poured into the maze drains, and regenerating the
+//! maze while it flows loses nothing and leaves nothing inside a wall.
+
+mod common;
+
+use bevy::prelude::*;
+use common::*;
+use mazeflow::fluid::{FluidCounters, Particles};
+use mazeflow::headless::create_app;
+use mazeflow::maze::{MazeConfig, RegenerateMaze};
+use mazeflow::scene::{SceneSources, load_scene};
+use mazeflow::sim::maze::{Maze, pour_scene};
+
+/// The pour scene through a small maze, with the maze config matching it.
+fn pour_app(particles: usize) -> App {
+    let config = MazeConfig { width: 5, height: 5, threshold: 0.5, particles, ..MazeConfig::default() };
+    let mut app = create_app();
+    let scene = pour_scene(&Maze::generate(&config.settings()), particles);
+    load_scene(app.world_mut(), &scene);
+    app.insert_resource(config);
+    app
+}
+
+/// Live particles must equal emitted minus drained, exactly.
+fn assert_counted(app: &App, what: &str) {
+    let live = app.world().resource::<Particles>().len() as u64;
+    let s = app.world().resource::<SceneSources>();
+    assert_eq!(live, s.emitted - s.drained, "{what}: live {live}, emitted {}, drained {}", s.emitted, s.drained);
+}
+
+#[test]
+fn water_poured_into_the_maze_drains_at_the_exit() {
+    let mut app = pour_app(500);
+    let mut guard = 0;
+    while app.world().resource::<SceneSources>().first_drain.is_none() {
+        app.update();
+        guard += 1;
+        assert!(guard < 5 * 60, "nothing drained within 5 simulated seconds");
+    }
+    let first = app.world().resource::<SceneSources>().first_drain.unwrap();
+    println!("first drain after {first:.2} s");
+    assert_healthy(&summary(&app), "pouring");
+    assert_counted(&app, "pouring");
+    // Poured water keeps coming and keeps draining: the count stays bounded by the cap.
+    run_for(&mut app, 1.0);
+    assert!(app.world().resource::<Particles>().len() <= 500);
+    assert_counted(&app, "after a second more");
+}
+
+#[test]
+fn a_hundred_regenerations_while_water_flows() {
+    let mut app = pour_app(400);
+    run_for(&mut app, 0.8);
+    let rebuilds_before = app.world().resource::<FluidCounters>().wall_rebuilds;
+    for seed in 0..100u64 {
+        app.world_mut().resource_mut::<MazeConfig>().seed = seed;
+        app.world_mut().write_message(RegenerateMaze);
+        app.update();
+        let s = summary(&app);
+        assert_healthy(&s, &format!("regeneration {seed}"));
+        assert_counted(&app, &format!("regeneration {seed}"));
+    }
+    let c = app.world().resource::<FluidCounters>();
+    assert!(c.wall_rebuilds >= rebuilds_before + 100, "the collider followed every new maze");
+    assert!(c.relocated > 0, "new walls landed on water and moved it out");
+}
