@@ -58,6 +58,8 @@ pub struct Summary {
     pub drained: u64,
     /// Simulated time of the first drain (s); `null` if nothing drained.
     pub first_drain_seconds: Option<f64>,
+    /// Particles drained per second over about the last second (1/s).
+    pub flow_rate: f32,
 }
 
 /// A window-less App with the fluid and scene plugins, each `update()` one 60 Hz frame.
@@ -132,6 +134,7 @@ pub fn summarize(world: &World, scene: &str, wall_seconds: f64) -> Summary {
         emitted: sources.emitted,
         drained: sources.drained,
         first_drain_seconds: sources.first_drain,
+        flow_rate: sources.flow_rate,
     }
 }
 

@@ -13,8 +13,8 @@ use std::process::ExitCode;
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
-    /// The scene the demo opens on: a built-in name or a scene RON file.
-    #[arg(long, default_value = "dam-break")]
+    /// The scene the demo opens on: `maze` (the pour scene), another built-in, or a scene file.
+    #[arg(long, default_value = "maze")]
     scene: String,
     /// Set the spacing so the scene's fluid blocks hold about this many particles (for the
     /// `maze` scene: how many stay live).
@@ -30,8 +30,8 @@ enum Command {
     /// Run a scene without a window and report on it.
     #[command(allow_negative_numbers = true)]
     Headless {
-        /// A built-in scene (dam-break, hydrostatic, maze) or a path to a scene RON file.
-        #[arg(long, default_value = "dam-break")]
+        /// A built-in scene (maze, dam-break, hydrostatic) or a path to a scene RON file.
+        #[arg(long, default_value = "maze")]
         scene: String,
         /// Simulated seconds to run.
         #[arg(long, default_value_t = 1.0)]

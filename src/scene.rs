@@ -23,7 +23,12 @@ pub struct SceneSources {
     pub drained: u64,
     /// Simulated time of the first drain (s).
     pub first_drain: Option<f64>,
+    /// Particles drained per second, averaged over about the last second (1/s).
+    pub flow_rate: f32,
 }
+
+/// How far back the flow rate looks (s).
+const FLOW_MEMORY: f32 = 1.0;
 
 /// The scene loaded last.
 #[derive(Resource, Debug, Clone, Deref)]
@@ -69,6 +74,7 @@ pub fn load_scene(world: &mut World, scene: &Scene) {
         emitted: 0,
         drained: 0,
         first_drain: None,
+        flow_rate: 0.0,
     });
     world.insert_resource(ActiveScene(scene.clone()));
 }
@@ -85,8 +91,13 @@ fn run_sources(
     if drained > 0 && sources.first_drain.is_none() {
         sources.first_drain = Some(counters.sim_time);
     }
-    let Some(walls) = &collider.0 else { return };
     let dt = time.delta_secs();
+    if dt > 0.0 {
+        // An exponential average with a one-second memory.
+        let blend = (dt / FLOW_MEMORY).min(1.0);
+        sources.flow_rate += (drained as f32 / dt - sources.flow_rate) * blend;
+    }
+    let Some(walls) = &collider.0 else { return };
     let spacing = sources.spacing;
     let mut emitted = 0u64;
     for e in &mut sources.emitters {

@@ -45,6 +45,7 @@ fn water_poured_into_the_maze_drains_at_the_exit() {
     run_for(&mut app, 1.0);
     assert!(app.world().resource::<Particles>().len() <= 500);
     assert_counted(&app, "after a second more");
+    assert!(app.world().resource::<SceneSources>().flow_rate > 0.0, "water flows out of the exit");
 }
 
 #[test]
