@@ -456,10 +456,12 @@ pub fn pour_scene(maze: &Maze, particles: usize) -> Scene {
         spacing: POUR_SPACING,
         fluid: vec![],
         walls: maze.wall_rects(&layout).into_iter().map(|r| clip(r, &domain)).collect(),
+        // Fast enough that each frame's rows clear the emitter for the next: at 2.5 m/s a row
+        // moves 1.7 spacings per frame.
         emitters: vec![Emitter {
             area: emitter,
             rate: 600.0,
-            velocity: Vec2::new(0.0, -1.0),
+            velocity: Vec2::new(0.0, -2.5),
             max_live: Some(particles),
         }],
         sinks: vec![Sink { area: Aabb { min: Vec2::ZERO, max: Vec2::new(width, 0.2) } }],

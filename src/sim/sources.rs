@@ -6,6 +6,9 @@ use super::scene::Emitter;
 use super::walls::WallSet;
 use glam::Vec2;
 
+/// Fraction of the spacing an emitted particle keeps from every other.
+pub const CLEARANCE: f32 = 0.8;
+
 /// An emitter with its running state.
 #[derive(Clone, Debug, PartialEq)]
 pub struct EmitterState {
@@ -24,7 +27,9 @@ impl EmitterState {
     }
 
     /// Emits the particles due after `dt` seconds onto the area's lattice at `spacing`, cycling
-    /// through its sites and skipping blocked ones; returns how many were added.
+    /// through its sites and skipping those inside a wall or with a particle closer than
+    /// [`CLEARANCE`] spacings (placing one on another would detonate); returns how many were
+    /// added. What cannot be placed now stays owed.
     pub fn emit(&mut self, dt: f32, spacing: f32, store: &mut ParticleStore, walls: &WallSet) -> usize {
         self.owed += self.emitter.rate * dt.max(0.0);
         let mut due = self.owed.floor();
@@ -36,9 +41,12 @@ impl EmitterState {
         let nx = ((area.size().x / spacing).floor() as usize).max(1);
         let ny = ((area.size().y / spacing).floor() as usize).max(1);
         let sites = nx * ny;
+        let clear = CLEARANCE * spacing;
+        let near_area = area.inflate(clear);
+        let mut nearby: Vec<Vec2> = store.pos.iter().copied().filter(|&p| near_area.contains(p)).collect();
         let mut added = 0;
         let mut tried = 0;
-        while added < due as usize && tried < sites * 2 {
+        while added < due as usize && tried < sites {
             let k = self.next % sites;
             self.next = self.next.wrapping_add(1);
             tried += 1;
@@ -46,11 +54,15 @@ impl EmitterState {
             let shift = if (k / nx) % 2 == 1 { 0.25 } else { -0.25 };
             let p = area.min + Vec2::new(((k % nx) as f32 + 0.5 + shift) * spacing, ((k / nx) as f32 + 0.5) * spacing);
             let p = p.clamp(area.min, area.max);
-            if !walls.is_blocked(p) {
+            if !walls.is_blocked(p) && nearby.iter().all(|q| q.distance_squared(p) >= clear * clear) {
                 store.push(p, self.emitter.velocity);
+                nearby.push(p);
                 added += 1;
             }
         }
+        // Whatever found no room is owed to the next step, up to one filling of the area, so a
+        // blocked emitter does not save up a flood.
+        self.owed = (self.owed + (due as usize - added) as f32).min(sites as f32);
         added
     }
 }
@@ -75,14 +87,40 @@ mod tests {
         let mut e = EmitterState::new(Emitter { area, rate: 1000.0, velocity: Vec2::new(0.0, -1.0), max_live: None });
         let mut store = ParticleStore::default();
         let mut total = 0;
+        let mut below = ParticleStore::default();
         for _ in 0..60 {
             total += e.emit(1.0 / 60.0, 0.02, &mut store, &walls);
+            // Carry each batch away, as the flow would, so the sites are free again.
+            assert!(store.pos.iter().all(|&p| area.contains(p)));
+            for (&p, &v) in store.pos.iter().zip(&store.vel) {
+                below.push(p - Vec2::new(0.0, 0.5), v);
+            }
+            store = ParticleStore::default();
         }
+        let mut store = below;
         assert!((999..=1000).contains(&total), "{total}");
         assert_eq!(store.len(), total);
-        assert!(store.pos.iter().all(|&p| area.contains(p)));
         let drained = drain(&mut store, &[Aabb::from_corners(Vec2::ZERO, Vec2::new(0.5, 1.0))]);
         assert_eq!(drained + store.len(), total);
         assert!(drained > 0);
+    }
+
+    #[test]
+    fn emitter_never_places_a_particle_on_another() {
+        let domain = Aabb::from_corners(Vec2::ZERO, Vec2::splat(1.0));
+        let walls = WallSet::new(domain, vec![], 0.05, 1e-5);
+        let area = Aabb::from_corners(Vec2::new(0.4, 0.8), Vec2::new(0.5, 0.85));
+        let mut e = EmitterState::new(Emitter { area, rate: 5000.0, velocity: Vec2::ZERO, max_live: None });
+        let mut store = ParticleStore::default();
+        // The particles never move: the emitter fills its sites once, then has to wait.
+        for _ in 0..30 {
+            e.emit(1.0 / 60.0, 0.02, &mut store, &walls);
+        }
+        let clear = CLEARANCE * 0.02;
+        for (i, p) in store.pos.iter().enumerate() {
+            assert!(store.pos[i + 1..].iter().all(|q| q.distance(*p) >= clear * 0.999), "{p}");
+        }
+        assert!(store.len() <= 10, "{} particles from 10 sites", store.len());
+        assert!(e.owed > 0.0, "what found no room is still owed");
     }
 }
