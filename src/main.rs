@@ -130,8 +130,9 @@ fn main() -> ExitCode {
             scene.map(mazeflow::demo::run)
         }
         Some(Command::Headless { scene, seconds, particles, json, dump, single_thread, maze }) => {
-            let scene = if scene == "maze" { maze_scene(&maze, particles) } else { load(&scene, particles) };
-            scene.and_then(|scene| headless_command(scene, seconds, json, dump, single_thread))
+            check_seconds(seconds)
+                .and_then(|()| if scene == "maze" { maze_scene(&maze, particles) } else { load(&scene, particles) })
+                .and_then(|scene| headless_command(scene, seconds, json, dump, single_thread))
         }
         Some(Command::Maze { maze, format }) => maze.settings().and_then(|s| maze_command(&s, &format)),
     };
@@ -204,6 +205,16 @@ fn maze_scene(args: &MazeArgs, particles: Option<usize>) -> Result<Scene, String
     Ok(scene)
 }
 
+/// `--seconds` must be a positive, finite, bounded run length.
+fn check_seconds(seconds: f64) -> Result<(), String> {
+    if seconds.is_finite() && seconds > 0.0 && seconds <= 1e4 {
+        Ok(())
+    } else {
+        Err(format!("--seconds must be within (0, 10000], got {seconds}"))
+    }
+}
+
+/// Runs `scene` for `seconds` (already checked) and reports on it.
 fn headless_command(
     scene: Scene,
     seconds: f64,
@@ -211,9 +222,6 @@ fn headless_command(
     dump: Option<PathBuf>,
     single_thread: bool,
 ) -> Result<(), String> {
-    if !(seconds.is_finite() && seconds > 0.0 && seconds <= 1e4) {
-        return Err(format!("--seconds must be within (0, 10000], got {seconds}"));
-    }
     eprintln!("mazeflow headless: scene '{}', {seconds} s", scene.name);
     let opts = RunOptions { scene, seconds, parallel: !single_thread, progress: true };
     let (app, summary) = headless::run(&opts);

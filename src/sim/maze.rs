@@ -397,11 +397,13 @@ impl MazeLayout {
     /// The pour scene's layout for a maze: the maze centred in its domain with room above and
     /// below (see [`pour_scene`]).
     pub fn pour(maze: &Maze) -> Self {
+        // Half a thickness in from the domain's side: the frame sits flush against it, leaving no
+        // gap for overflowing water to run down beside the maze.
         let t = 2.0 * POUR_SPACING;
         Self {
             cell_size: POUR_CELL,
             wall_thickness: t,
-            origin: Vec2::new(t, POUR_BOTTOM + maze.height as f32 * POUR_CELL),
+            origin: Vec2::new(t / 2.0, POUR_BOTTOM + maze.height as f32 * POUR_CELL),
         }
     }
 
@@ -440,7 +442,8 @@ impl Maze {
 pub fn pour_scene(maze: &Maze, particles: usize) -> Scene {
     let layout = MazeLayout::pour(maze);
     let t = layout.wall_thickness;
-    let width = maze.width as f32 * layout.cell_size + 2.0 * t;
+    // The same float operations as the right frame wall's outer edge, so it ends exactly here.
+    let width = layout.origin.x + maze.width as f32 * layout.cell_size + t / 2.0;
     let height = POUR_BOTTOM + maze.height as f32 * layout.cell_size + POUR_TOP;
     let domain = Aabb { min: Vec2::ZERO, max: Vec2::new(width, height) };
     let entry = layout.cell(maze.entry, 0);
@@ -455,7 +458,7 @@ pub fn pour_scene(maze: &Maze, particles: usize) -> Scene {
         gravity: Vec2::new(0.0, -9.81),
         spacing: POUR_SPACING,
         fluid: vec![],
-        walls: maze.wall_rects(&layout).into_iter().map(|r| clip(r, &domain)).collect(),
+        walls: maze.wall_rects(&layout),
         // Fast enough that each frame's rows clear the emitter for the next: at 2.5 m/s a row
         // moves 1.7 spacings per frame.
         emitters: vec![Emitter {
@@ -467,11 +470,6 @@ pub fn pour_scene(maze: &Maze, particles: usize) -> Scene {
         sinks: vec![Sink { area: Aabb { min: Vec2::ZERO, max: Vec2::new(width, 0.2) } }],
         solver: SolverSettings { k_gas: 3.0e5, viscosity: 5.0, ..SolverSettings::default() },
     }
-}
-
-/// `r` cut to `domain` (border walls would poke half a thickness out of it).
-fn clip(r: Aabb, domain: &Aabb) -> Aabb {
-    Aabb { min: r.min.clamp(domain.min, domain.max), max: r.max.clamp(domain.min, domain.max) }
 }
 
 /// What the water faces in a maze.
@@ -736,6 +734,24 @@ mod tests {
             assert!(e.contains(needle), "{e}");
         }
         assert!(MazeAlgorithm::parse("prim").unwrap_err().contains("threshold, backtracker, kruskal"));
+    }
+
+    #[test]
+    fn pour_scene_walls_fit_the_domain_and_the_frame_is_flush() {
+        let maze = Maze::generate(&MazeSettings { width: 6, height: 4, ..MazeSettings::default() });
+        let scene = pour_scene(&maze, 500);
+        scene.validate().unwrap();
+        let left = scene.walls.iter().map(|w| w.min.x).fold(f32::INFINITY, f32::min);
+        let right = scene.walls.iter().map(|w| w.max.x).fold(f32::NEG_INFINITY, f32::max);
+        assert!(
+            (left - scene.domain.min.x).abs() < 1e-6 && (right - scene.domain.max.x).abs() < 1e-5,
+            "{left} {right}"
+        );
+        // Cell (0, 0) is the top-left cell: its top edge is the layout's origin.
+        let layout = MazeLayout::pour(&maze);
+        assert_eq!(layout.cell(0, 0).max.y, layout.origin.y);
+        let walls = maze.horizontal.iter().chain(&maze.vertical).filter(|&&w| w).count();
+        assert_eq!(maze.wall_rects(&layout).len(), walls);
     }
 
     #[test]
