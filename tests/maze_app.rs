@@ -11,9 +11,9 @@ use mazeflow::maze::{MazeConfig, RegenerateMaze};
 use mazeflow::scene::{SceneSources, load_scene};
 use mazeflow::sim::maze::{Maze, pour_scene};
 
-/// The pour scene through a small maze, with the maze config matching it.
-fn pour_app(particles: usize) -> App {
-    let config = MazeConfig { width: 5, height: 5, threshold: 0.5, particles, ..MazeConfig::default() };
+/// The pour scene through the maze `config` describes, keeping `particles` live.
+fn pour_app(config: MazeConfig, particles: usize) -> App {
+    let config = MazeConfig { particles, ..config };
     let mut app = create_app();
     let scene = pour_scene(&Maze::generate(&config.settings()), particles);
     load_scene(app.world_mut(), &scene);
@@ -29,13 +29,13 @@ fn assert_counted(app: &App, what: &str) {
 }
 
 #[test]
-fn water_poured_into_the_maze_drains_at_the_exit() {
-    let mut app = pour_app(500);
+fn water_poured_into_the_default_maze_drains_at_the_exit() {
+    let mut app = pour_app(MazeConfig::default(), 500);
     let mut guard = 0;
     while app.world().resource::<SceneSources>().first_drain.is_none() {
         app.update();
         guard += 1;
-        assert!(guard < 5 * 60, "nothing drained within 5 simulated seconds");
+        assert!(guard < 20 * 60, "nothing drained within 20 simulated seconds");
     }
     let first = app.world().resource::<SceneSources>().first_drain.unwrap();
     println!("first drain after {first:.2} s");
@@ -50,7 +50,8 @@ fn water_poured_into_the_maze_drains_at_the_exit() {
 
 #[test]
 fn a_hundred_regenerations_while_water_flows() {
-    let mut app = pour_app(400);
+    let small = MazeConfig { width: 5, height: 5, threshold: 0.5, ..MazeConfig::default() };
+    let mut app = pour_app(small, 400);
     run_for(&mut app, 0.8);
     let rebuilds_before = app.world().resource::<FluidCounters>().wall_rebuilds;
     for seed in 0..100u64 {
