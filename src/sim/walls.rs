@@ -188,9 +188,14 @@ impl WallSet {
                 (false, true) => usize::from(delta.x < 0.0),
                 (true, false) => 2 + usize::from(delta.y < 0.0),
                 (false, false) => {
-                    // Near a wall's corner: its own half-plane, along the corner's direction.
+                    // Near a wall's corner: its own half-plane, along the corner's direction, but
+                    // only at a real corner of the walls' union. Where walls meet at a joint, a
+                    // corner sits flush in another wall's face, which already counts.
                     let d = delta.length();
-                    if d < h {
+                    let (corner, step) = (p - delta, delta.signum() * self.offset);
+                    let real = !self.is_blocked(corner + Vec2::new(step.x, 0.0))
+                        && !self.is_blocked(corner + Vec2::new(0.0, step.y));
+                    if d < h && real {
                         add(&mut t, d, delta / d);
                     }
                     return;
@@ -469,6 +474,23 @@ mod tests {
         for p in [Vec2::new(2.0, 1.0), Vec2::new(-100.0, 50.0), Vec2::NAN] {
             assert!(!set.is_blocked(set.nearest_free(p)), "{p}");
         }
+    }
+
+    #[test]
+    fn walls_meeting_at_a_joint_lend_no_more_than_one_flat_wall() {
+        // A maze joint: a vertical wall whose top is flush with a horizontal wall's top face.
+        let border = Aabb::from_corners(Vec2::new(0.0, 1.0), Vec2::new(2.0, 1.05));
+        let post = Aabb::from_corners(Vec2::new(0.95, 0.5), Vec2::new(1.0, 1.05));
+        let k = Kernels::new(0.05);
+        let joined = WallSet::new(domain(), vec![border, post], 0.05, 1e-5);
+        let flat = WallSet::new(domain(), vec![border], 0.05, 1e-5);
+        // Just above the joint, a hair left of the post's corner.
+        let p = Vec2::new(0.949, 1.062);
+        let (a, b) = (joined.boundary_terms(p, &k), flat.boundary_terms(p, &k));
+        assert!((a.share - b.share).abs() < 1e-6, "joint {} vs flat {}", a.share, b.share);
+        // A free-standing corner still counts.
+        let stub = WallSet::new(domain(), vec![post], 0.05, 1e-5);
+        assert!(stub.boundary_terms(p, &k).share > 0.0);
     }
 
     #[test]
