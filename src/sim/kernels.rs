@@ -238,10 +238,42 @@ impl Kernels {
         (at(i, j) * (1.0 - s) + at(i + 1, j) * s) * (1.0 - t) + (at(i, j + 1) * (1.0 - s) + at(i + 1, j + 1) * s) * t
     }
 
-    /// −∂Q/∂a (1/m): how fast [`Kernels::corner_fraction`] falls as the wall at distance `a`
-    /// recedes, in closed form.
-    pub fn corner_fraction_slope(&self, a: f32, b: f32) -> f32 {
-        (poly6_half_line(f64::from(a.max(0.0) / self.h), f64::from(b.max(0.0) / self.h)) / f64::from(self.h)) as f32
+    /// ∫ W over the quadrant u < x, v < y of the offset from the particle, in units of h
+    /// (the kernel's 2D cumulative distribution), by symmetry from the corner and wall tables.
+    fn cdf(&self, x: f32, y: f32) -> f32 {
+        let h = self.h;
+        let (ax, ay) = (x.abs() * h, y.abs() * h);
+        match (x >= 0.0, y >= 0.0) {
+            (true, true) => 1.0 - self.wall_fraction(ax) - self.wall_fraction(ay) + self.corner_fraction(ax, ay),
+            (false, true) => self.wall_fraction(ax) - self.corner_fraction(ax, ay),
+            (true, false) => self.wall_fraction(ay) - self.corner_fraction(ax, ay),
+            (false, false) => self.corner_fraction(ax, ay),
+        }
+    }
+
+    /// ∂cdf/∂x at (x, y) in units of h: the kernel's mass on the half-line u = x, v < y.
+    fn cdf_slope(x: f32, y: f32) -> f32 {
+        let full = poly6_line(f64::from(x.abs()));
+        (full - poly6_half_line(f64::from(x.abs()), f64::from(y))) as f32
+    }
+
+    /// The share of the kernel around `p` that falls inside rectangle `r`, and its gradient with
+    /// respect to `p` (1/m). Exact, continuous and smooth in `p`: a sum of these over disjoint
+    /// walls is a share whose gradient is its force.
+    pub fn rect_share(&self, p: Vec2, min: Vec2, max: Vec2) -> (f32, Vec2) {
+        let inv = 1.0 / self.h;
+        let (lo, hi) = ((min - p) * inv, (max - p) * inv);
+        if lo.x >= 1.0 || lo.y >= 1.0 || hi.x <= -1.0 || hi.y <= -1.0 {
+            return (0.0, Vec2::ZERO);
+        }
+        let (lo, hi) = (lo.max(Vec2::splat(-1.0)), hi.min(Vec2::splat(1.0)));
+        let share = self.cdf(hi.x, hi.y) - self.cdf(lo.x, hi.y) - self.cdf(hi.x, lo.y) + self.cdf(lo.x, lo.y);
+        // Moving p by +dx moves the rectangle by −dx in offset coordinates.
+        let dx = Self::cdf_slope(hi.x, hi.y) - Self::cdf_slope(lo.x, hi.y) - Self::cdf_slope(hi.x, lo.y)
+            + Self::cdf_slope(lo.x, lo.y);
+        let dy = Self::cdf_slope(hi.y, hi.x) - Self::cdf_slope(hi.y, lo.x) - Self::cdf_slope(lo.y, hi.x)
+            + Self::cdf_slope(lo.y, lo.x);
+        (share.max(0.0), -Vec2::new(dx, dy) * inv)
     }
 
     /// ∫ ∇²W_visc over the half-plane beyond a flat wall at distance `d` (1/m²): how strongly
@@ -249,15 +281,6 @@ impl Kernels {
     #[inline]
     pub fn wall_viscosity(&self, d: f32) -> f32 {
         wall_lookup(&WALL_VISCOSITY, d, self.h) / self.h2
-    }
-
-    /// −dΦ/dd = poly6_line(d/h)/h at distance `d` (1/m): how fast the wall's share falls off.
-    #[inline]
-    pub fn wall_fraction_slope(&self, d: f32) -> f32 {
-        if d >= self.h {
-            return 0.0;
-        }
-        poly6_line(f64::from(d.max(0.0) / self.h)) as f32 / self.h
     }
 
     /// Σ_j V_j (x_j − x_i)·x̂ (∇_i W)·x̂ over a square lattice of spacing `dx`, for the kernel
@@ -398,13 +421,46 @@ mod tests {
                 "({a}, {b}): {} vs {sum}",
                 k.corner_fraction(a, b)
             );
-            let e = 1e-3;
-            let fd = (k.corner_fraction(a - e, b) - k.corner_fraction(a + e, b)) / (2.0 * e);
-            assert!(
-                (fd - k.corner_fraction_slope(a, b)).abs() < 0.02 * k.corner_fraction_slope(0.0, 0.0),
-                "slope ({a}, {b})"
-            );
         }
+    }
+
+    #[test]
+    fn rect_share_matches_quadrature_and_its_gradient() {
+        let h = 0.2f32;
+        let k = Kernels::new(h);
+        let share_fd = |p: Vec2, min: Vec2, max: Vec2| {
+            let n = 400;
+            let step = 2.0 * h / n as f32;
+            let mut sum = 0.0f64;
+            for iy in 0..n {
+                for ix in 0..n {
+                    let q = p + Vec2::new(-h + (ix as f32 + 0.5) * step, -h + (iy as f32 + 0.5) * step);
+                    if q.cmpge(min).all() && q.cmple(max).all() {
+                        sum += f64::from(k.poly6((q - p).length_squared()) * step * step);
+                    }
+                }
+            }
+            sum as f32
+        };
+        let cases = [
+            (Vec2::new(0.0, 0.0), Vec2::new(0.05, -1.0), Vec2::new(0.1, 1.0)),
+            (Vec2::new(0.0, 0.0), Vec2::new(-0.03, 0.02), Vec2::new(0.04, 0.07)),
+            (Vec2::new(0.1, 0.1), Vec2::new(-1.0, -1.0), Vec2::new(0.05, 0.08)),
+            (Vec2::new(0.0, 0.0), Vec2::new(-1.0, -1.0), Vec2::new(1.0, 1.0)),
+        ];
+        for (p, min, max) in cases {
+            let (s, g) = k.rect_share(p, min, max);
+            let fd = share_fd(p, min, max);
+            assert!((s - fd).abs() < 3e-3, "{p} {min} {max}: {s} vs {fd}");
+            let e = 1e-3;
+            let gx =
+                (k.rect_share(p + Vec2::X * e, min, max).0 - k.rect_share(p - Vec2::X * e, min, max).0) / (2.0 * e);
+            let gy =
+                (k.rect_share(p + Vec2::Y * e, min, max).0 - k.rect_share(p - Vec2::Y * e, min, max).0) / (2.0 * e);
+            assert!((g - Vec2::new(gx, gy)).length() < 0.05 / h, "{p}: grad {g} vs fd ({gx}, {gy})");
+        }
+        // The whole plane holds the whole kernel.
+        assert!((k.rect_share(Vec2::ZERO, Vec2::splat(-1.0), Vec2::splat(1.0)).0 - 1.0).abs() < 1e-4);
     }
 
     #[test]
@@ -430,10 +486,6 @@ mod tests {
                 }
             }
             assert!((k.wall_fraction(d) - sum as f32).abs() < 2e-3, "d = {d}: {} vs {sum}", k.wall_fraction(d));
-            // The slope is the derivative of the fraction.
-            let e = 1e-3;
-            let fd = (k.wall_fraction(d - e) - k.wall_fraction(d + e)) / (2.0 * e);
-            assert!((fd - k.wall_fraction_slope(d)).abs() < 1e-2 * k.wall_fraction_slope(d), "slope at {d}");
         }
     }
 

@@ -416,21 +416,43 @@ impl MazeLayout {
 }
 
 impl Maze {
-    /// Every wall as a rectangle laid out by `layout`, each segment reaching half a thickness
-    /// past its ends so walls overlap at the joints and leave no gap.
+    /// Every wall as rectangles laid out by `layout`, disjoint so the fluid's wall share counts
+    /// each bit of wall once: a square at every grid point a wall touches, and each wall as the
+    /// segment between its two joint squares.
     pub fn wall_rects(&self, layout: &MazeLayout) -> Vec<Aabb> {
         let (w, h) = (self.width, self.height);
         let half = Vec2::splat(layout.wall_thickness / 2.0);
         let corner = |col: usize, row: usize| layout.origin + Vec2::new(col as f32, -(row as f32)) * layout.cell_size;
+        let h_wall = |col: usize, row: usize| col < w && self.horizontal[row * w + col];
+        let v_wall = |col: usize, row: usize| row < h && self.vertical[row * (w + 1) + col];
         let mut rects = Vec::new();
         for row in 0..=h {
-            for col in (0..w).filter(|&c| self.horizontal[row * w + c]) {
-                rects.push(Aabb::from_corners(corner(col, row) - half, corner(col + 1, row) + half));
+            for col in 0..=w {
+                let touched = h_wall(col, row)
+                    || (col > 0 && h_wall(col - 1, row))
+                    || v_wall(col, row)
+                    || (row > 0 && v_wall(col, row - 1));
+                if touched {
+                    rects.push(Aabb::from_corners(corner(col, row) - half, corner(col, row) + half));
+                }
+            }
+        }
+        for row in 0..=h {
+            for col in (0..w).filter(|&c| h_wall(c, row)) {
+                let (a, b) = (corner(col, row), corner(col + 1, row));
+                rects.push(Aabb::from_corners(
+                    Vec2::new(a.x + half.x, a.y - half.y),
+                    Vec2::new(b.x - half.x, b.y + half.y),
+                ));
             }
         }
         for row in 0..h {
-            for col in (0..=w).filter(|&c| self.vertical[row * (w + 1) + c]) {
-                rects.push(Aabb::from_corners(corner(col, row) + half, corner(col, row + 1) - half));
+            for col in (0..=w).filter(|&c| v_wall(c, row)) {
+                let (a, b) = (corner(col, row), corner(col, row + 1));
+                rects.push(Aabb::from_corners(
+                    Vec2::new(a.x - half.x, a.y - half.y),
+                    Vec2::new(b.x + half.x, b.y + half.y),
+                ));
             }
         }
         rects
@@ -750,8 +772,14 @@ mod tests {
         // Cell (0, 0) is the top-left cell: its top edge is the layout's origin.
         let layout = MazeLayout::pour(&maze);
         assert_eq!(layout.cell(0, 0).max.y, layout.origin.y);
-        let walls = maze.horizontal.iter().chain(&maze.vertical).filter(|&&w| w).count();
-        assert_eq!(maze.wall_rects(&layout).len(), walls);
+        // Disjoint: no two rectangles share any area (touching edges is fine).
+        let rects = maze.wall_rects(&layout);
+        for (i, a) in rects.iter().enumerate() {
+            for b in &rects[i + 1..] {
+                let overlap = (a.max.min(b.max) - a.min.max(b.min)).max(Vec2::ZERO);
+                assert!(overlap.x * overlap.y < 1e-9, "{a} overlaps {b}");
+            }
+        }
     }
 
     #[test]

@@ -22,9 +22,9 @@ pub struct WallResponse {
 /// What the walls near a particle add to its kernel sums.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct BoundaryTerms {
-    /// Σ Φ(d): the share of the kernel the walls hide, lent as density ρ₀ Φ (1).
+    /// The share of the kernel the walls and the outside hide, lent as density ρ₀ × share (1).
     pub share: f32,
-    /// Σ −Φ'(d) n̂: the gradient of that share, pointing away from the walls (1/m).
+    /// −∇share: pointing away from the walls (1/m).
     pub push: Vec2,
     /// Σ Λ(d): the viscosity Laplacian over the walls, for the no-slip drag (1/m²).
     pub drag: f32,
@@ -164,61 +164,34 @@ impl WallSet {
         blocked
     }
 
-    /// The boundary's part of particle `p`'s kernel sums: every wall face and domain side within
-    /// h taken as a flat wall of fluid at rest at its distance, with normal towards `p`. Faces
-    /// that look the same way count once, by the nearest (overlapping maze walls share joints),
-    /// and where two perpendicular ones meet the quadrant both cover is taken off once, so
-    /// corners lend no more than they hide. Needs the wall grid's cell to be at least h
-    /// (see [`WallSet::new`]).
+    /// The boundary's part of particle `p`'s kernel sums: the kernel share lying outside the
+    /// domain or inside a wall, each taken as fluid at rest. Shares are exact per rectangle
+    /// ([`Kernels::rect_share`]), so the total is continuous and its gradient is exactly the
+    /// push; walls are assumed not to overlap (overlaps would count twice; the maze lays its
+    /// walls out disjoint). The no-slip drag takes each wall as a flat one at its distance.
+    /// Needs the wall grid's cell to be at least h (see [`WallSet::new`]).
     pub fn boundary_terms(&self, p: Vec2, kernels: &Kernels) -> BoundaryTerms {
         let h = kernels.h;
-        // Nearest face distance per outward normal: +X, −X, +Y, −Y.
-        let mut face =
-            [p.x - self.domain.min.x, self.domain.max.x - p.x, p.y - self.domain.min.y, self.domain.max.y - p.y];
         let mut t = BoundaryTerms::default();
-        let add = |t: &mut BoundaryTerms, d: f32, n: Vec2| {
-            t.share += kernels.wall_fraction(d);
-            t.push += n * kernels.wall_fraction_slope(d);
-            t.drag += kernels.wall_viscosity(d);
-        };
+        let near_side = (p - self.domain.min).min_element() < h || (self.domain.max - p).min_element() < h;
+        if near_side {
+            let (inside, grad) = kernels.rect_share(p, self.domain.min, self.domain.max);
+            t.share = 1.0 - inside;
+            t.push = grad;
+            for d in
+                [p.x - self.domain.min.x, self.domain.max.x - p.x, p.y - self.domain.min.y, self.domain.max.y - p.y]
+            {
+                t.drag += kernels.wall_viscosity(d);
+            }
+        }
         self.for_walls_near(Aabb { min: p, max: p }, |w| {
-            let delta = p - p.clamp(self.walls[w].min, self.walls[w].max);
-            let slot = match (delta.x == 0.0, delta.y == 0.0) {
-                (true, true) => return, // inside: collision handles it
-                (false, true) => usize::from(delta.x < 0.0),
-                (true, false) => 2 + usize::from(delta.y < 0.0),
-                (false, false) => {
-                    // Near a wall's corner: its own half-plane, along the corner's direction, but
-                    // only at a real corner of the walls' union. Where walls meet at a joint, a
-                    // corner sits flush in another wall's face, which already counts.
-                    let d = delta.length();
-                    let (corner, step) = (p - delta, delta.signum() * self.offset);
-                    let real = !self.is_blocked(corner + Vec2::new(step.x, 0.0))
-                        && !self.is_blocked(corner + Vec2::new(0.0, step.y));
-                    if d < h && real {
-                        add(&mut t, d, delta / d);
-                    }
-                    return;
-                }
-            };
-            face[slot] = face[slot].min(delta.abs().max_element());
+            let r = &self.walls[w];
+            let (share, grad) = kernels.rect_share(p, r.min, r.max);
+            t.share += share;
+            t.push -= grad;
+            let d = (p - p.clamp(r.min, r.max)).length();
+            t.drag += kernels.wall_viscosity(d);
         });
-        const NORMALS: [Vec2; 4] = [Vec2::X, Vec2::NEG_X, Vec2::Y, Vec2::NEG_Y];
-        for (d, n) in face.iter().zip(NORMALS) {
-            if *d < h {
-                add(&mut t, *d, n);
-            }
-        }
-        for x in 0..2 {
-            for y in 2..4 {
-                let (a, b) = (face[x], face[y]);
-                if a < h && b < h {
-                    t.share -= kernels.corner_fraction(a, b);
-                    t.push -= NORMALS[x] * kernels.corner_fraction_slope(a, b)
-                        + NORMALS[y] * kernels.corner_fraction_slope(b, a);
-                }
-            }
-        }
         t
     }
 
@@ -477,20 +450,39 @@ mod tests {
     }
 
     #[test]
-    fn walls_meeting_at_a_joint_lend_no_more_than_one_flat_wall() {
-        // A maze joint: a vertical wall whose top is flush with a horizontal wall's top face.
-        let border = Aabb::from_corners(Vec2::new(0.0, 1.0), Vec2::new(2.0, 1.05));
-        let post = Aabb::from_corners(Vec2::new(0.95, 0.5), Vec2::new(1.0, 1.05));
+    fn a_wall_in_pieces_lends_what_the_whole_wall_does() {
+        // A maze joint laid out disjoint: a border, and a post that stops where the border begins.
         let k = Kernels::new(0.05);
-        let joined = WallSet::new(domain(), vec![border, post], 0.05, 1e-5);
-        let flat = WallSet::new(domain(), vec![border], 0.05, 1e-5);
-        // Just above the joint, a hair left of the post's corner.
-        let p = Vec2::new(0.949, 1.062);
-        let (a, b) = (joined.boundary_terms(p, &k), flat.boundary_terms(p, &k));
-        assert!((a.share - b.share).abs() < 1e-6, "joint {} vs flat {}", a.share, b.share);
-        // A free-standing corner still counts.
-        let stub = WallSet::new(domain(), vec![post], 0.05, 1e-5);
-        assert!(stub.boundary_terms(p, &k).share > 0.0);
+        let border = Aabb::from_corners(Vec2::new(0.0, 1.0), Vec2::new(2.0, 1.05));
+        let post = Aabb::from_corners(Vec2::new(0.95, 0.5), Vec2::new(1.0, 1.0));
+        let left = Aabb::from_corners(Vec2::new(0.0, 1.0), Vec2::new(0.97, 1.05));
+        let right = Aabb::from_corners(Vec2::new(0.97, 1.0), Vec2::new(2.0, 1.05));
+        let whole = WallSet::new(domain(), vec![border, post], 0.05, 1e-5);
+        let split = WallSet::new(domain(), vec![left, right, post], 0.05, 1e-5);
+        for p in [Vec2::new(0.949, 1.062), Vec2::new(0.96, 1.08), Vec2::new(0.9, 0.98), Vec2::new(1.02, 0.9)] {
+            let (a, b) = (whole.boundary_terms(p, &k), split.boundary_terms(p, &k));
+            assert!((a.share - b.share).abs() < 1e-4, "{p}: whole {} vs split {}", a.share, b.share);
+            assert!((a.push - b.push).length() < 1e-2 / k.h, "{p}: push {} vs {}", a.push, b.push);
+        }
+        // In the inner corner under the border beside the post, three quarters would be a flat
+        // 270°: the share is between one flat wall and three quarters.
+        let corner = whole.boundary_terms(Vec2::new(0.949 - 1e-4, 1.0 - 1e-4), &k).share;
+        assert!(corner > 0.7 && corner < 0.76, "{corner}");
+    }
+
+    #[test]
+    fn the_share_is_continuous_along_a_path_past_corners() {
+        // Walk past a free wall end: no jump between the face and corner regions.
+        let k = Kernels::new(0.05);
+        let stub = Aabb::from_corners(Vec2::new(1.0, 0.5), Vec2::new(1.05, 1.0));
+        let set = WallSet::new(domain(), vec![stub], 0.05, 1e-5);
+        let mut last = set.boundary_terms(Vec2::new(0.98, 0.9), &k).share;
+        for i in 1..=400 {
+            let p = Vec2::new(0.98, 0.9 + i as f32 * 0.0005);
+            let s = set.boundary_terms(p, &k).share;
+            assert!((s - last).abs() < 0.01, "jump at {p}: {last} → {s}");
+            last = s;
+        }
     }
 
     #[test]
