@@ -2,7 +2,7 @@
 
 use clap::{Args, Parser, Subcommand};
 use mazeflow::headless::{self, RunOptions};
-use mazeflow::sim::maze::{Maze, MazeAlgorithm, MazeLayout, MazeSettings, pour_scene};
+use mazeflow::sim::maze::{Maze, MazeAlgorithm, MazeLayout, MazeSettings, POUR_PARTICLES, pour_scene};
 use mazeflow::sim::scene::Scene;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -196,7 +196,7 @@ fn load(scene: &str, particles: Option<usize>) -> Result<Scene, String> {
 
 /// The pour scene through the maze the flags describe, keeping about `particles` live (3000).
 fn maze_scene(args: &MazeArgs, particles: Option<usize>) -> Result<Scene, String> {
-    let n = particles.unwrap_or(3000);
+    let n = particles.unwrap_or(POUR_PARTICLES);
     if !(1..=200_000).contains(&n) {
         return Err(format!("--particles must be within 1..=200000 for the maze scene, got {n}"));
     }

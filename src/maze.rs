@@ -7,7 +7,9 @@
 
 use crate::fluid::{FluidDomain, FluidStep, Wall};
 use crate::scene::{ScenePlugin, SceneSources};
-use crate::sim::maze::{Maze, MazeAlgorithm, MazeLayout, MazeSettings, MazeStats, SIZE_RANGE, pour_scene};
+use crate::sim::maze::{
+    Maze, MazeAlgorithm, MazeLayout, MazeSettings, MazeStats, POUR_PARTICLES, SIZE_RANGE, pour_scene,
+};
 use crate::sim::sources::EmitterState;
 use bevy::prelude::*;
 
@@ -66,7 +68,7 @@ impl Default for MazeConfig {
             bias: s.bias,
             seed: s.seed,
             guarantee_path: s.guarantee_path,
-            particles: 3000,
+            particles: POUR_PARTICLES,
         }
     }
 }

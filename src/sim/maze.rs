@@ -385,6 +385,9 @@ pub struct MazeLayout {
     pub origin: Vec2,
 }
 
+/// Particles the pour scene keeps live unless asked otherwise.
+pub const POUR_PARTICLES: usize = 3000;
+
 /// Cell edge of the pour scene (m).
 pub const POUR_CELL: f32 = 0.25;
 /// Particle spacing of the pour scene (m); h = 2 dx equals the wall thickness.

@@ -209,15 +209,23 @@ impl Scene {
         Ok(scene)
     }
 
-    /// A built-in scene by name, or a RON file by path.
+    /// A built-in scene by name (`maze` is the pour scene through the default maze), or a RON
+    /// file by path.
     pub fn load(name_or_path: &str) -> Result<Self, SceneError> {
+        if name_or_path == "maze" {
+            let maze = super::maze::Maze::generate(&super::maze::MazeSettings::default());
+            return Ok(super::maze::pour_scene(&maze, super::maze::POUR_PARTICLES));
+        }
         if let Some((name, text)) = BUILTIN_SCENES.iter().find(|(n, _)| *n == name_or_path) {
             return Self::from_ron(text, name);
         }
         let path = Path::new(name_or_path);
         if !path.exists() {
             let names: Vec<&str> = BUILTIN_SCENES.iter().map(|(n, _)| *n).collect();
-            return err(format!("unknown scene '{name_or_path}': not a built-in ({}) nor a file", names.join(", ")));
+            return err(format!(
+                "unknown scene '{name_or_path}': not a built-in (maze, {}) nor a file",
+                names.join(", ")
+            ));
         }
         let text = std::fs::read_to_string(path).map_err(|e| SceneError(format!("cannot read {name_or_path}: {e}")))?;
         Self::from_ron(&text, name_or_path)
@@ -323,6 +331,9 @@ mod tests {
             let s = Scene::load(name).unwrap();
             assert!(!s.fluid.is_empty(), "{name}");
         }
+        let maze = Scene::load("maze").unwrap();
+        maze.validate().unwrap();
+        assert!(!maze.walls.is_empty() && !maze.emitters.is_empty() && !maze.sinks.is_empty());
     }
 
     #[test]
