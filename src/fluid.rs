@@ -346,9 +346,8 @@ fn integrate(
     mut particles: ResMut<Particles>,
     mut clock: ResMut<FluidClock>,
 ) {
-    sim::integrate(rt.threads, &rt.params, &report.0, &mut particles.0, &mut clock.0);
-    // The moment this substep measured scales the next one's pressure force.
-    rt.params.pressure_scale = report.0.scale_or(rt.params.pressure_scale);
+    let threads = rt.threads;
+    sim::integrate(threads, &mut rt.params, &report.0, &mut particles.0, &mut clock.0);
 }
 
 fn collide(rt: Res<FluidRuntime>, collider: Res<WallCollider>, mut particles: ResMut<Particles>) {

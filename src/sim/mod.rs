@@ -43,16 +43,18 @@ pub fn stable_substep(params: &SphParams, measured: &ForceReport) -> f32 {
 }
 
 /// Stage 4: takes the next substep from `clock` within the bound the force pass measured
-/// (`measured`) and integrates it.
+/// (`measured`) and integrates it; the moment measured there scales the next substep's
+/// pressure force.
 pub fn integrate(
     threads: Threads,
-    params: &SphParams,
+    params: &mut SphParams,
     measured: &ForceReport,
     store: &mut ParticleStore,
     clock: &mut SubstepClock,
 ) -> f32 {
     let dt = clock.advance(stable_substep(params, measured));
     wcsph::integrate(threads, store, dt);
+    params.pressure_scale = measured.scale_or(params.pressure_scale);
     dt
 }
 
@@ -142,8 +144,7 @@ impl Simulation {
         build_hash(&mut self.store, &mut self.hash);
         wcsph::compute_density(self.threads, &self.params, &self.hash, Some(&self.walls), &mut self.store);
         let report = wcsph::compute_forces(self.threads, &self.params, &self.hash, Some(&self.walls), &mut self.store);
-        let dt = integrate(self.threads, &self.params, &report, &mut self.store, &mut self.clock);
-        self.params.pressure_scale = report.scale_or(self.params.pressure_scale);
+        let dt = integrate(self.threads, &mut self.params, &report, &mut self.store, &mut self.clock);
         collide(self.threads, &mut self.store, &self.walls, self.response);
         dt
     }

@@ -199,11 +199,11 @@ pub fn density_chunk(
     start: usize,
     out: DensityOut,
 ) {
+    let c = kernels.poly6(0.0) / (kernels.h2 * kernels.h2 * kernels.h2);
     for k in 0..out.density.len() {
         let xi = pos[start + k];
         let mut sum = 0.0;
         // The self term is included through the loop (j = i at r = 0).
-        let c = kernels.poly6(0.0) / (kernels.h2 * kernels.h2 * kernels.h2);
         for range in hash.neighbor_ranges(xi) {
             // Branch-free: max(h² − r², 0) zeroes everything beyond the support.
             for &xj in &pos[range] {
@@ -286,25 +286,23 @@ pub fn force_chunk<const VISCOUS: bool, const TENSION: bool>(
                 count += usize::from((xi - xj).length_squared() < kernels.h2);
             }
         }
-        {
-            for &j in &near[..count] {
-                let j = j as usize;
-                let r = xi - pos[j];
-                let r2 = r.length_squared();
-                let d = kernels.h2 - r2;
-                let w = grad_factor * d * d;
-                let inv_rho_j = inv_density[j];
-                f_press -= r * (w * (p_over_rho2 + pressure_term[j]));
-                trace -= r2 * w * inv_rho_j;
-                coincident += u32::from(r2 <= coincident2);
-                if VISCOUS {
-                    let lap = visc_factor * (kernels.h - r2.sqrt());
-                    f_visc += (vel[j] - vi) * (lap * inv_rho_j);
-                }
-                if TENSION {
-                    grad_c += kernels.poly6_grad(r, r2) * inv_rho_j;
-                    lap_c += kernels.poly6_lap(r2) * inv_rho_j;
-                }
+        for &j in &near[..count] {
+            let j = j as usize;
+            let r = xi - pos[j];
+            let r2 = r.length_squared();
+            let d = kernels.h2 - r2;
+            let w = grad_factor * d * d;
+            let inv_rho_j = inv_density[j];
+            f_press -= r * (w * (p_over_rho2 + pressure_term[j]));
+            trace -= r2 * w * inv_rho_j;
+            coincident += u32::from(r2 <= coincident2);
+            if VISCOUS {
+                let lap = visc_factor * (kernels.h - r2.sqrt());
+                f_visc += (vel[j] - vi) * (lap * inv_rho_j);
+            }
+            if TENSION {
+                grad_c += kernels.poly6_grad(r, r2) * inv_rho_j;
+                lap_c += kernels.poly6_lap(r2) * inv_rho_j;
             }
         }
         // Beyond itself, a particle sits on top of another: every kernel gradient vanishes there,
@@ -328,8 +326,8 @@ pub fn force_chunk<const VISCOUS: bool, const TENSION: bool>(
             moment.count += 1;
         }
         if walls.is_some() {
-            // The wall's part of −∂E/∂x_i: the density it lends, ρ₀ Φ(d), changes with distance,
-            // so a = −(p_i/ρ_i²) ρ₀ ∇Φ, scaled as the particle forces are.
+            // The wall's part of −∂E/∂x_i: the density it lends, ρ₀ × share, changes with
+            // position, so a = −(p_i/ρ_i²) ρ₀ ∇share, scaled as the particle forces are.
             total += b.push * (params.rest_density * p_over_rho2 * params.pressure_scale);
             if VISCOUS {
                 // The seed's viscosity term against wall fluid at rest: (μ/ρ_i)(0 − v_i) Λ(d).
