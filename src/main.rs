@@ -2,7 +2,9 @@
 
 use clap::{Args, Parser, Subcommand};
 use mazeflow::headless::{self, RunOptions};
-use mazeflow::sim::maze::{Maze, MazeAlgorithm, MazeLayout, MazeSettings, POUR_PARTICLES, pour_scene};
+use mazeflow::sim::maze::{
+    Maze, MazeAlgorithm, MazeLayout, MazeSettings, POUR_PARTICLE_RANGE, POUR_PARTICLES, pour_scene,
+};
 use mazeflow::sim::scene::Scene;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -121,17 +123,10 @@ fn main() -> ExitCode {
         }
     };
     let result = match cli.command {
-        None => {
-            let scene = if cli.scene == "maze" {
-                maze_scene(&cli.maze, cli.particles)
-            } else {
-                load(&cli.scene, cli.particles)
-            };
-            scene.map(mazeflow::demo::run)
-        }
+        None => load(&cli.scene, cli.particles, &cli.maze).map(mazeflow::demo::run),
         Some(Command::Headless { scene, seconds, particles, json, dump, single_thread, maze }) => {
             check_seconds(seconds)
-                .and_then(|()| if scene == "maze" { maze_scene(&maze, particles) } else { load(&scene, particles) })
+                .and_then(|()| load(&scene, particles, &maze))
                 .and_then(|scene| headless_command(scene, seconds, json, dump, single_thread))
         }
         Some(Command::Maze { maze, format }) => maze.settings().and_then(|s| maze_command(&s, &format)),
@@ -185,8 +180,12 @@ fn maze_command(settings: &MazeSettings, format: &str) -> Result<(), String> {
     Ok(())
 }
 
-/// A scene by name or path, at about `particles` particles if given.
-fn load(scene: &str, particles: Option<usize>) -> Result<Scene, String> {
+/// A scene by name or path, at about `particles` particles if given; `maze` is the pour scene
+/// through the maze the flags describe.
+fn load(scene: &str, particles: Option<usize>, maze: &MazeArgs) -> Result<Scene, String> {
+    if scene == "maze" {
+        return maze_scene(maze, particles);
+    }
     let mut scene = Scene::load(scene).map_err(|e| e.to_string())?;
     if let Some(n) = particles {
         scene.set_particle_count(n).map_err(|e| e.to_string())?;
@@ -197,8 +196,9 @@ fn load(scene: &str, particles: Option<usize>) -> Result<Scene, String> {
 /// The pour scene through the maze the flags describe, keeping about `particles` live (3000).
 fn maze_scene(args: &MazeArgs, particles: Option<usize>) -> Result<Scene, String> {
     let n = particles.unwrap_or(POUR_PARTICLES);
-    if !(1..=200_000).contains(&n) {
-        return Err(format!("--particles must be within 1..=200000 for the maze scene, got {n}"));
+    if !POUR_PARTICLE_RANGE.contains(&n) {
+        let (lo, hi) = (POUR_PARTICLE_RANGE.start(), POUR_PARTICLE_RANGE.end());
+        return Err(format!("--particles must be within {lo}..={hi} for the maze scene, got {n}"));
     }
     let scene = pour_scene(&Maze::generate(&args.settings()?), n);
     scene.validate().map_err(|e| e.to_string())?;

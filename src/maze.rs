@@ -8,7 +8,8 @@
 use crate::fluid::{FluidDomain, FluidStep, Wall};
 use crate::scene::{ScenePlugin, SceneSources};
 use crate::sim::maze::{
-    Maze, MazeAlgorithm, MazeLayout, MazeSettings, MazeStats, POUR_PARTICLES, SIZE_RANGE, pour_scene,
+    Maze, MazeAlgorithm, MazeLayout, MazeSettings, MazeStats, POUR_PARTICLE_RANGE, POUR_PARTICLES, SIZE_RANGE,
+    pour_scene,
 };
 use crate::sim::sources::EmitterState;
 use bevy::prelude::*;
@@ -132,7 +133,7 @@ fn regenerate(
         return;
     }
     let maze = Maze::generate(&config.settings());
-    let scene = pour_scene(&maze, config.particles.clamp(1, 200_000));
+    let scene = pour_scene(&maze, config.particles.clamp(*POUR_PARTICLE_RANGE.start(), *POUR_PARTICLE_RANGE.end()));
     for e in &walls {
         commands.entity(e).despawn();
     }

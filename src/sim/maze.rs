@@ -340,9 +340,10 @@ impl Maze {
         let openings =
             |cell: usize| self.passages(cell).count() + usize::from(cell == start) + usize::from(cell == goal);
         let dead_ends = (0..n).filter(|&c| openings(c) == 1).count();
-        let passages: usize = self.inner_edges().into_iter().filter(|&e| !self.has(e)).count();
+        let open: Vec<Edge> = self.inner_edges().into_iter().filter(|&e| !self.has(e)).collect();
+        let passages = open.len();
         let mut sets = DisjointSets::new(n);
-        for e in self.inner_edges().into_iter().filter(|&e| !self.has(e)) {
+        for &e in &open {
             let (a, b) = self.sides(e);
             sets.union(a, b);
         }
@@ -387,6 +388,9 @@ pub struct MazeLayout {
 
 /// Particles the pour scene keeps live unless asked otherwise.
 pub const POUR_PARTICLES: usize = 3000;
+
+/// How many live particles the pour scene may be asked for.
+pub const POUR_PARTICLE_RANGE: std::ops::RangeInclusive<usize> = 1..=200_000;
 
 /// Cell edge of the pour scene (m).
 pub const POUR_CELL: f32 = 0.25;
