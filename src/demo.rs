@@ -1,42 +1,141 @@
-//! The windowed demo: the simulation plugins under `DefaultPlugins` with the plain view.
-//! Space pauses, R restarts the scene.
+//! The windowed demo: the simulation plugins under `DefaultPlugins`, the water view and the
+//! control panel. With [`DemoOptions::frames`] it runs that many frames, reports the frame rate
+//! it counted, optionally saves a screenshot, and exits.
 
-use crate::fluid::FluidPlugin;
+use crate::fluid::{FluidConfig, FluidCounters, FluidPlugin, Particles};
 use crate::maze::MazePlugin;
-use crate::render::RenderPlugin;
-use crate::scene::{ActiveScene, ScenePlugin, load_scene};
+use crate::render::{RenderPlugin, ViewMode};
+use crate::scene::{ScenePlugin, load_scene};
 use crate::sim::scene::Scene;
+use crate::ui::{PanelState, UiPlugin};
+use bevy::diagnostic::FrameCount;
 use bevy::prelude::*;
-use bevy::window::WindowResolution;
+use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured};
+use bevy::window::{PresentMode, WindowResolution};
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
 
-/// Opens the window on `scene` and runs until it is closed.
-pub fn run(scene: Scene) {
+/// How the demo runs.
+#[derive(Clone, Debug, Default)]
+pub struct DemoOptions {
+    /// Run this many frames, print the measured frame rate and exit.
+    pub frames: Option<u32>,
+    /// Save a PNG of the window after the last frame (implies exiting then; 120 frames unless
+    /// `frames` says otherwise).
+    pub screenshot: Option<PathBuf>,
+    /// The particle view to start in.
+    pub view: ViewMode,
+    /// Start with the panel hidden.
+    pub hide_panel: bool,
+    /// Run the simulation's passes on one thread.
+    pub single_thread: bool,
+}
+
+/// Most fixed steps one frame catches up on.
+const MAX_STEPS_PER_FRAME: f64 = 2.0;
+
+/// Frames run before the screenshot when only `--screenshot` is given.
+pub const DEFAULT_SCREENSHOT_FRAMES: u32 = 120;
+
+/// The scripted run: when to stop and what it measured.
+#[derive(Resource, Debug)]
+struct Script {
+    frames: u32,
+    screenshot: Option<PathBuf>,
+    warmup_end: Option<(Instant, f64)>,
+    requested: bool,
+}
+
+/// Opens the window on `scene` and runs until it is closed (or the scripted frames are done).
+pub fn run(scene: Scene, opts: DemoOptions) -> Result<(), String> {
+    let scripted = opts.frames.or(opts.screenshot.as_ref().map(|_| DEFAULT_SCREENSHOT_FRAMES));
     let mut app = App::new();
     app.add_plugins(DefaultPlugins.set(WindowPlugin {
         primary_window: Some(Window {
             title: format!("mazeflow: {}", scene.name),
             resolution: WindowResolution::new(1280, 800),
+            // A measured run must not be held to the display's refresh rate.
+            present_mode: if scripted.is_some() { PresentMode::AutoNoVsync } else { PresentMode::AutoVsync },
             ..default()
         }),
         ..default()
     }))
-    .add_plugins((FluidPlugin, ScenePlugin, MazePlugin, RenderPlugin))
-    .add_systems(Update, keys);
+    .insert_resource(Time::<Fixed>::from_hz(60.0))
+    // A slow frame runs at most two fixed steps: the water slows down instead of the frames
+    // spiralling into ever more catching up.
+    .insert_resource({
+        let mut time = Time::<Virtual>::default();
+        time.set_max_delta(Duration::from_secs_f64(MAX_STEPS_PER_FRAME / 60.0));
+        time
+    })
+    .add_plugins((FluidPlugin, ScenePlugin, MazePlugin, RenderPlugin, UiPlugin))
+    .insert_resource(opts.view)
+    .insert_resource(PanelState { visible: !opts.hide_panel });
+    if let Some(frames) = scripted {
+        app.insert_resource(Script { frames, screenshot: opts.screenshot, warmup_end: None, requested: false })
+            .add_systems(Last, script);
+    }
     load_scene(app.world_mut(), &scene);
-    app.run();
+    app.world_mut().resource_mut::<FluidConfig>().parallel = !opts.single_thread;
+    match app.run() {
+        AppExit::Success => Ok(()),
+        AppExit::Error(code) => Err(format!("the demo stopped with code {code}")),
+    }
 }
 
-fn keys(world: &mut World) {
-    let (pause, restart) = {
-        let k = world.resource::<ButtonInput<KeyCode>>();
-        (k.just_pressed(KeyCode::Space), k.just_pressed(KeyCode::KeyR))
-    };
-    if pause {
-        let mut time = world.resource_mut::<Time<Virtual>>();
-        if time.is_paused() { time.unpause() } else { time.pause() }
+/// Counts frames, measures the last two thirds of them, then screenshots and exits.
+fn script(
+    frame: Res<FrameCount>,
+    mut script: ResMut<Script>,
+    counters: Res<FluidCounters>,
+    particles: Res<Particles>,
+    mut commands: Commands,
+    mut exit: MessageWriter<AppExit>,
+) {
+    let warmup = script.frames / 3;
+    if frame.0 == warmup {
+        script.warmup_end = Some((Instant::now(), counters.wall_seconds));
     }
-    if restart {
-        let scene = world.resource::<ActiveScene>().0.clone();
-        load_scene(world, &scene);
+    if frame.0 < script.frames || script.requested {
+        return;
+    }
+    script.requested = true;
+    if let Some((t0, sim0)) = script.warmup_end {
+        let measured = f64::from(script.frames - warmup);
+        let secs = t0.elapsed().as_secs_f64();
+        println!(
+            "frames: {measured:.0} counted in {secs:.2} s after {warmup} warm-up: {:.1} frames/s, \
+             simulation {:.2} ms/frame, {} particles",
+            measured / secs.max(1e-9),
+            (counters.wall_seconds - sim0) * 1000.0 / measured,
+            particles.len()
+        );
+    }
+    match script.screenshot.clone() {
+        None => {
+            exit.write(AppExit::Success);
+        }
+        Some(path) => {
+            commands.spawn(Screenshot::primary_window()).observe(
+                move |shot: On<ScreenshotCaptured>, mut exit: MessageWriter<AppExit>| {
+                    let saved = shot
+                        .image
+                        .clone()
+                        .try_into_dynamic()
+                        .map_err(|e| e.to_string())
+                        .and_then(|img| img.to_rgb8().save(&path).map_err(|e| e.to_string()));
+                    match saved {
+                        Ok(()) => {
+                            println!("screenshot: {}", path.display());
+                            exit.write(AppExit::Success);
+                        }
+                        Err(e) => {
+                            eprintln!("error: cannot write {}: {e}", path.display());
+                            exit.write(AppExit::error());
+                        }
+                    }
+                },
+            );
+        }
     }
 }

@@ -5,8 +5,18 @@
 //! times as the stable time-step bound asks. Everything here runs under `MinimalPlugins`.
 
 use crate::sim::{
-    self, geom::Aabb, grid::SpatialHash, particles::ParticleStore, scene::SolverSettings, stats::FluidStats,
-    timestep::SubstepClock, walls::WallSet, wcsph::ForceReport, wcsph::SphParams, wcsph::Threads,
+    self,
+    geom::Aabb,
+    grid::SpatialHash,
+    particles::ParticleStore,
+    pbf::{PbfParams, PbfReport},
+    scene::{SolverKind, SolverSettings},
+    stats::FluidStats,
+    timestep::SubstepClock,
+    walls::WallSet,
+    wcsph::ForceReport,
+    wcsph::SphParams,
+    wcsph::Threads,
 };
 use bevy::ecs::schedule::{ScheduleLabel, SingleThreadedExecutor};
 use bevy::prelude::*;
@@ -17,9 +27,12 @@ pub struct FluidSubstep;
 
 /// The seed's stages of one substep, chained in this order inside [`FluidSubstep`]:
 /// 1. `BuildHash`: sort particles into the neighbour grid (and reorder the store);
-/// 2. `Density`: density and pressure;
-/// 3. `Forces`: pressure, viscosity, surface tension, gravity;
-/// 4. `Integrate`: pick the substep within the stable bound, symplectic Euler;
+/// 2. `Density`: WCSPH density and pressure; for PBF the constraint solve in its place (pick
+///    the substep, predict, iterate the density constraint);
+/// 3. `Forces`: WCSPH pressure, viscosity, surface tension, gravity; for PBF the velocities
+///    from the solved positions, XSPH viscosity and vorticity confinement;
+/// 4. `Integrate`: WCSPH picks the substep within the stable bound, symplectic Euler (PBF has
+///    moved the particles already);
 /// 5. `Collide`: swept collision against walls and the domain.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum FluidSystems {
@@ -43,6 +56,18 @@ pub struct FluidStep;
 #[derive(Resource, Reflect, Clone, Debug, PartialEq)]
 #[reflect(Resource)]
 pub struct FluidConfig {
+    /// The solver. Default: `Wcsph`.
+    pub solver: Solver,
+    /// PBF constraint iterations per substep (0..=100). Default: `4`.
+    pub iterations: u32,
+    /// PBF relaxation ε as a fraction of a full lattice's Σ|∇C|² (1, 1e-6..=10). Default: `0.01`.
+    pub relaxation: f32,
+    /// PBF XSPH viscosity (1, 0..=1). Default: `0.05`.
+    pub xsph: f32,
+    /// PBF vorticity confinement (0..=10, 0 = off). Default: `0.0`.
+    pub vorticity: f32,
+    /// PBF longest substep (s, 1e-5..=0.1). Default: `1/120`.
+    pub max_dt: f32,
     /// Particle spacing dx (m); sets h and the particle mass. Default: `0.025`.
     pub spacing: f32,
     /// Support radius over spacing, h/dx (1). Default: `2.0`.
@@ -81,6 +106,12 @@ impl FluidConfig {
     /// The config a scene's solver settings, spacing and gravity describe.
     pub fn from_settings(s: &SolverSettings, spacing: f32, gravity: Vec2) -> Self {
         Self {
+            solver: s.kind.into(),
+            iterations: s.iterations,
+            relaxation: s.relaxation,
+            xsph: s.xsph,
+            vorticity: s.vorticity,
+            max_dt: s.max_dt,
             spacing,
             smoothing_ratio: s.smoothing_ratio,
             rest_density: s.rest_density,
@@ -97,9 +128,45 @@ impl FluidConfig {
         }
     }
 
+    /// This config with every value brought into a safe range; a NaN or infinity falls back to
+    /// the default. What the panel or a script sets goes through here before the solver sees it.
+    pub fn sanitized(&self) -> Self {
+        let d = Self::default();
+        let fit = |v: f32, lo: f32, hi: f32, fallback: f32| if v.is_finite() { v.clamp(lo, hi) } else { fallback };
+        let max_substeps = self.max_substeps.clamp(1, MAX_SUBSTEPS);
+        let gravity = if self.gravity.is_finite() { self.gravity.clamp_length_max(MAX_GRAVITY) } else { d.gravity };
+        Self {
+            solver: self.solver,
+            iterations: self.iterations.min(100),
+            relaxation: fit(self.relaxation, 1e-6, 10.0, d.relaxation),
+            xsph: fit(self.xsph, 0.0, 1.0, d.xsph),
+            vorticity: fit(self.vorticity, 0.0, 10.0, d.vorticity),
+            max_dt: fit(self.max_dt, 1e-5, 0.1, d.max_dt),
+            spacing: fit(self.spacing, 1e-3, 1.0, d.spacing),
+            smoothing_ratio: fit(self.smoothing_ratio, 1.0, 5.0, d.smoothing_ratio),
+            rest_density: fit(self.rest_density, 1.0, 1e5, d.rest_density),
+            k_gas: fit(self.k_gas, 0.0, 1e9, d.k_gas),
+            gamma: fit(self.gamma, 1.0, 10.0, d.gamma),
+            viscosity: fit(self.viscosity, 0.0, 1e5, d.viscosity),
+            surface_tension: fit(self.surface_tension, 0.0, 1e3, d.surface_tension),
+            restitution: fit(self.restitution, 0.0, 1.0, d.restitution),
+            friction: fit(self.friction, 0.0, 1.0, d.friction),
+            min_substeps: self.min_substeps.clamp(1, max_substeps),
+            max_substeps,
+            gravity,
+            parallel: self.parallel,
+        }
+    }
+
     /// The solver settings part, as the core checks and uses them.
     pub fn settings(&self) -> SolverSettings {
         SolverSettings {
+            kind: self.solver.into(),
+            iterations: self.iterations,
+            relaxation: self.relaxation,
+            xsph: self.xsph,
+            vorticity: self.vorticity,
+            max_dt: self.max_dt,
             smoothing_ratio: self.smoothing_ratio,
             rest_density: self.rest_density,
             k_gas: self.k_gas,
@@ -113,6 +180,40 @@ impl FluidConfig {
         }
     }
 }
+
+/// The solver choice (mirrors the core's [`SolverKind`] for reflection).
+#[derive(Reflect, Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Solver {
+    /// Weakly compressible SPH.
+    #[default]
+    Wcsph,
+    /// Position Based Fluids.
+    Pbf,
+}
+
+impl From<SolverKind> for Solver {
+    fn from(k: SolverKind) -> Self {
+        match k {
+            SolverKind::Wcsph => Self::Wcsph,
+            SolverKind::Pbf => Self::Pbf,
+        }
+    }
+}
+
+impl From<Solver> for SolverKind {
+    fn from(s: Solver) -> Self {
+        match s {
+            Solver::Wcsph => Self::Wcsph,
+            Solver::Pbf => Self::Pbf,
+        }
+    }
+}
+
+/// Most substeps per fixed step any config may ask for.
+pub const MAX_SUBSTEPS: u32 = 1_000_000;
+
+/// Strongest gravity any config may set (m/s², about 100 g).
+pub const MAX_GRAVITY: f32 = 1000.0;
 
 /// The box the fluid lives in (m). Default: 4 × 3 m from the origin.
 #[derive(Resource, Reflect, Clone, Copy, Debug, PartialEq)]
@@ -151,6 +252,19 @@ pub struct FluidRuntime {
     pub response: sim::walls::WallResponse,
     /// Threads per pass.
     pub threads: Threads,
+    /// The solver.
+    pub solver: SolverKind,
+    /// PBF settings.
+    pub pbf: PbfParams,
+}
+
+/// What the last PBF substep measured.
+#[derive(Resource, Default, Debug, Clone, Copy)]
+pub struct LastPbfReport {
+    /// Density errors of the last constraint iteration.
+    pub report: PbfReport,
+    /// Fastest particle after the velocity update (m/s): bounds the next substep.
+    pub max_speed: f32,
 }
 
 /// The walls and domain as the collision stage sees them; rebuilt only when walls change.
@@ -185,6 +299,8 @@ pub struct FluidCounters {
     pub wall_rebuilds: u64,
     /// Particles moved out of walls that appeared on top of them.
     pub relocated: u64,
+    /// Wall-clock time spent in the substep loop (s): the simulation's share of each frame.
+    pub wall_seconds: f64,
 }
 
 /// The fluid simulation: resources, the substep schedule and its stages.
@@ -199,6 +315,7 @@ impl Plugin for FluidPlugin {
             .init_resource::<WallCollider>()
             .init_resource::<FluidClock>()
             .init_resource::<LastForceReport>()
+            .init_resource::<LastPbfReport>()
             .init_resource::<FluidCounters>()
             .insert_resource(runtime(&FluidConfig::default()))
             // The stages are a strict chain run thousands of times a second: the multi-threaded
@@ -240,17 +357,23 @@ pub fn runtime(config: &FluidConfig) -> FluidRuntime {
         params: settings.sph_params(config.spacing, config.gravity),
         response: settings.wall_response(),
         threads: if config.parallel { Threads::Rayon } else { Threads::Single },
+        solver: settings.kind,
+        pbf: settings.pbf_params(),
     }
 }
 
 /// Refreshes derived parameters and the grid layout when the config or domain changed.
 fn prepare(
-    config: Res<FluidConfig>,
+    mut config: ResMut<FluidConfig>,
     domain: Res<FluidDomain>,
     mut rt: ResMut<FluidRuntime>,
     mut grid: ResMut<NeighborGrid>,
 ) {
     if config.is_changed() {
+        let safe = config.sanitized();
+        if safe != *config {
+            *config = safe;
+        }
         *rt = runtime(&config);
     }
     let layout = (domain.0, rt.params.h);
@@ -307,6 +430,7 @@ fn run_substeps(world: &mut World) {
         (c.min_substeps, c.max_substeps)
     };
     world.resource_mut::<FluidClock>().begin(step, min, max);
+    let started = std::time::Instant::now();
     let mut work = 0u64;
     while world.resource::<FluidClock>().wants_more() {
         world.run_schedule(FluidSubstep);
@@ -320,34 +444,67 @@ fn run_substeps(world: &mut World) {
     counters.last_substeps = clock.taken;
     counters.particle_steps += work;
     counters.capped_steps += u64::from(clock.capped());
+    counters.wall_seconds += started.elapsed().as_secs_f64();
 }
 
 fn build_hash(mut particles: ResMut<Particles>, mut grid: ResMut<NeighborGrid>) {
     sim::build_hash(&mut particles.0, &mut grid.hash);
 }
 
-fn density(rt: Res<FluidRuntime>, grid: Res<NeighborGrid>, walls: Res<WallCollider>, mut particles: ResMut<Particles>) {
-    sim::wcsph::compute_density(rt.threads, &rt.params, &grid.hash, walls.0.as_ref(), &mut particles.0);
-}
-
-fn forces(
+/// WCSPH: density and pressure. PBF: takes the substep, predicts and solves the constraint.
+fn density(
     rt: Res<FluidRuntime>,
     grid: Res<NeighborGrid>,
     walls: Res<WallCollider>,
     mut particles: ResMut<Particles>,
-    mut report: ResMut<LastForceReport>,
+    mut clock: ResMut<FluidClock>,
+    mut pbf: ResMut<LastPbfReport>,
 ) {
-    report.0 = sim::wcsph::compute_forces(rt.threads, &rt.params, &grid.hash, walls.0.as_ref(), &mut particles.0);
+    match rt.solver {
+        SolverKind::Wcsph => {
+            sim::wcsph::compute_density(rt.threads, &rt.params, &grid.hash, walls.0.as_ref(), &mut particles.0)
+        }
+        SolverKind::Pbf => {
+            let dt = clock.advance(sim::pbf::stable_substep(&rt.params, &rt.pbf, pbf.max_speed));
+            pbf.report =
+                sim::pbf::solve(rt.threads, &rt.params, &rt.pbf, &grid.hash, walls.0.as_ref(), &mut particles.0, dt);
+        }
+    }
 }
 
+/// WCSPH: forces. PBF: velocities from the solved positions, XSPH and vorticity.
+fn forces(
+    rt: Res<FluidRuntime>,
+    grid: Res<NeighborGrid>,
+    walls: Res<WallCollider>,
+    clock: Res<FluidClock>,
+    mut particles: ResMut<Particles>,
+    mut report: ResMut<LastForceReport>,
+    mut pbf: ResMut<LastPbfReport>,
+) {
+    match rt.solver {
+        SolverKind::Wcsph => {
+            report.0 =
+                sim::wcsph::compute_forces(rt.threads, &rt.params, &grid.hash, walls.0.as_ref(), &mut particles.0)
+        }
+        SolverKind::Pbf => {
+            pbf.max_speed =
+                sim::pbf::update_velocities(rt.threads, &rt.params, &rt.pbf, &grid.hash, &mut particles.0, clock.dt)
+        }
+    }
+}
+
+/// WCSPH: takes the substep and integrates. PBF already moved the particles in its solve.
 fn integrate(
     mut rt: ResMut<FluidRuntime>,
     report: Res<LastForceReport>,
     mut particles: ResMut<Particles>,
     mut clock: ResMut<FluidClock>,
 ) {
-    let threads = rt.threads;
-    sim::integrate(threads, &mut rt.params, &report.0, &mut particles.0, &mut clock.0);
+    if rt.solver == SolverKind::Wcsph {
+        let threads = rt.threads;
+        sim::integrate(threads, &mut rt.params, &report.0, &mut particles.0, &mut clock.0);
+    }
 }
 
 fn collide(rt: Res<FluidRuntime>, collider: Res<WallCollider>, mut particles: ResMut<Particles>) {

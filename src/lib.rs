@@ -8,7 +8,8 @@
 //! | [`scene`] | `ScenePlugin`: loads a scene into the world, runs its emitters and sinks |
 //! | [`headless`] | the window-less runner behind `mazeflow headless` |
 //! | [`demo`] | the windowed demo: `DefaultPlugins` plus the plugins above |
-//! | [`render`] | `RenderPlugin`: camera, wall sprites, particle dots |
+//! | [`render`] | `RenderPlugin`: camera, wall sprites, the water shader and the debug view |
+//! | [`ui`] | `UiPlugin`: the egui panel, keys and pointer tools |
 #![warn(missing_docs)]
 
 pub mod demo;
@@ -18,3 +19,4 @@ pub mod maze;
 pub mod render;
 pub mod scene;
 pub mod sim;
+pub mod ui;

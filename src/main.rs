@@ -1,11 +1,13 @@
 //! mazeflow's command line: the demo (no subcommand) and the headless runner.
 
 use clap::{Args, Parser, Subcommand};
+use mazeflow::demo::DemoOptions;
 use mazeflow::headless::{self, RunOptions};
+use mazeflow::render::ViewMode;
 use mazeflow::sim::maze::{
     Maze, MazeAlgorithm, MazeLayout, MazeSettings, POUR_PARTICLE_RANGE, POUR_PARTICLES, pour_scene,
 };
-use mazeflow::sim::scene::Scene;
+use mazeflow::sim::scene::{Scene, SolverKind};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -22,6 +24,24 @@ struct Cli {
     /// `maze` scene: how many stay live).
     #[arg(long)]
     particles: Option<usize>,
+    /// The solver: wcsph or pbf (default: the scene's).
+    #[arg(long)]
+    solver: Option<String>,
+    /// Run this many frames, print the counted frame rate and exit.
+    #[arg(long)]
+    frames: Option<u32>,
+    /// Save a PNG of the window after the last frame (120 frames unless --frames is given), then exit.
+    #[arg(long, value_name = "FILE")]
+    screenshot: Option<PathBuf>,
+    /// The particle view to start in: water, speed, density or pressure.
+    #[arg(long, default_value = "water")]
+    view: String,
+    /// Start with the control panel hidden (H shows it).
+    #[arg(long)]
+    hide_panel: bool,
+    /// Run the simulation on one thread, leaving the other core to the renderer.
+    #[arg(long)]
+    single_thread: bool,
     /// The maze of the `maze` scene.
     #[command(flatten)]
     maze: MazeArgs,
@@ -50,6 +70,9 @@ enum Command {
         /// Run every pass on one thread.
         #[arg(long)]
         single_thread: bool,
+        /// The solver: wcsph or pbf (default: the scene's).
+        #[arg(long)]
+        solver: Option<String>,
         /// The maze of the `maze` scene.
         #[command(flatten)]
         maze: MazeArgs,
@@ -123,10 +146,14 @@ fn main() -> ExitCode {
         }
     };
     let result = match cli.command {
-        None => load(&cli.scene, cli.particles, &cli.maze).map(mazeflow::demo::run),
-        Some(Command::Headless { scene, seconds, particles, json, dump, single_thread, maze }) => {
+        None => demo_options(&cli)
+            .and_then(|opts| {
+                load(&cli.scene, cli.particles, &cli.maze, cli.solver.as_deref()).map(|scene| (scene, opts))
+            })
+            .and_then(|(scene, opts)| mazeflow::demo::run(scene, opts)),
+        Some(Command::Headless { scene, seconds, particles, json, dump, single_thread, solver, maze }) => {
             check_seconds(seconds)
-                .and_then(|()| load(&scene, particles, &maze))
+                .and_then(|()| load(&scene, particles, &maze, solver.as_deref()))
                 .and_then(|scene| headless_command(scene, seconds, json, dump, single_thread))
         }
         Some(Command::Maze { maze, format }) => maze.settings().and_then(|s| maze_command(&s, &format)),
@@ -138,6 +165,25 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
     }
+}
+
+/// The demo's flags, checked.
+fn demo_options(cli: &Cli) -> Result<DemoOptions, String> {
+    if cli.frames == Some(0) {
+        return Err("--frames must be at least 1".into());
+    }
+    if let Some(path) = &cli.screenshot
+        && !path.extension().is_some_and(|e| e.eq_ignore_ascii_case("png"))
+    {
+        return Err(format!("--screenshot must name a .png file, got '{}'", path.display()));
+    }
+    Ok(DemoOptions {
+        frames: cli.frames,
+        screenshot: cli.screenshot.clone(),
+        view: ViewMode::parse(&cli.view)?,
+        hide_panel: cli.hide_panel,
+        single_thread: cli.single_thread,
+    })
 }
 
 /// Prints a maze and its statistics as ASCII art or one JSON object.
@@ -182,13 +228,19 @@ fn maze_command(settings: &MazeSettings, format: &str) -> Result<(), String> {
 
 /// A scene by name or path, at about `particles` particles if given; `maze` is the pour scene
 /// through the maze the flags describe.
-fn load(scene: &str, particles: Option<usize>, maze: &MazeArgs) -> Result<Scene, String> {
-    if scene == "maze" {
-        return maze_scene(maze, particles);
-    }
-    let mut scene = Scene::load(scene).map_err(|e| e.to_string())?;
-    if let Some(n) = particles {
-        scene.set_particle_count(n).map_err(|e| e.to_string())?;
+fn load(scene: &str, particles: Option<usize>, maze: &MazeArgs, solver: Option<&str>) -> Result<Scene, String> {
+    let solver = solver.map(SolverKind::parse).transpose()?;
+    let mut scene = if scene == "maze" {
+        maze_scene(maze, particles)?
+    } else {
+        let mut scene = Scene::load(scene).map_err(|e| e.to_string())?;
+        if let Some(n) = particles {
+            scene.set_particle_count(n).map_err(|e| e.to_string())?;
+        }
+        scene
+    };
+    if let Some(kind) = solver {
+        scene.solver.kind = kind;
     }
     Ok(scene)
 }

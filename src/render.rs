@@ -1,9 +1,30 @@
-//! `RenderPlugin`: a plain view of the simulation (camera fitted to the domain, walls as sprites,
-//! particles as speed-coloured dots). The water look of the demo issue replaces the dots.
+//! `RenderPlugin`: the water look, the debug particle view, crisp walls and a camera that keeps
+//! the domain in view.
+//!
+//! Water is drawn in two passes (see `assets/shaders/`):
+//! 1. a field camera (order −1, render layer 1) splats every particle additively into a
+//!    half-resolution `Rg16Float` image: red is the density field, green the same weighted by
+//!    speed (foam). All particles are one mesh entity whose quads read their positions from a
+//!    storage buffer rewritten each frame, so there is one draw call however many particles;
+//! 2. the main camera thresholds that field in a full-screen composite under the wall sprites.
+//!
+//! The debug view draws the same quads as dots coloured by speed, density or pressure instead.
 
-use crate::fluid::{FluidDomain, Particles, Wall};
-use bevy::camera::ScalingMode;
+use crate::fluid::{FluidConfig, FluidDomain, Particles, Wall};
+use bevy::asset::{RenderAssetUsages, load_internal_asset, uuid_handle};
+use bevy::camera::visibility::{NoFrustumCulling, RenderLayers};
+use bevy::camera::{ClearColorConfig, RenderTarget, ScalingMode};
+use bevy::core_pipeline::tonemapping::{DebandDither, Tonemapping};
+use bevy::mesh::{Indices, MeshVertexBufferLayoutRef, PrimitiveTopology};
 use bevy::prelude::*;
+use bevy::render::render_resource::{
+    AsBindGroup, BlendComponent, BlendFactor, BlendOperation, BlendState, RenderPipelineDescriptor, ShaderType,
+    SpecializedMeshPipelineError, TextureFormat,
+};
+use bevy::render::storage::ShaderBuffer;
+use bevy::shader::ShaderRef;
+use bevy::sprite_render::{AlphaMode2d, Material2d, Material2dKey, Material2dPlugin};
+use bevy::window::PrimaryWindow;
 
 /// World-units margin kept around the domain when fitting the camera (fraction of its size).
 const MARGIN: f32 = 0.04;
@@ -11,53 +32,519 @@ const MARGIN: f32 = 0.04;
 /// Thinnest a wall is drawn (m), so zero-thickness walls stay visible.
 const MIN_WALL_DRAW: f32 = 0.01;
 
-/// Camera, wall sprites and particle dots.
+/// Particles the first buffer holds; it doubles whenever the fluid outgrows it.
+const INITIAL_CAPACITY: usize = 8192;
+
+/// Where unused quads are parked (m): far outside any view, so they cost no fragments.
+const PARKED: f32 = 1.0e7;
+
+/// Colour of the walls (sRGB).
+pub const WALL_COLOR: Color = Color::srgb(0.80, 0.75, 0.66);
+
+/// Colour of the background (sRGB).
+pub const BACKGROUND_COLOR: Color = Color::srgb(0.06, 0.07, 0.09);
+
+const PARTICLE_SHADER: Handle<Shader> = uuid_handle!("5b3c3f0e-6d0c-4f3e-9a51-1f7a2b0c9d11");
+const WATER_SHADER: Handle<Shader> = uuid_handle!("0c1e9a77-2b7d-4c55-8e0f-6a4d3b2c1e22");
+
+/// The render layer of the field pass.
+const FIELD_LAYER: usize = 1;
+
+/// What the particles look like.
+#[derive(Resource, Reflect, Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[reflect(Resource)]
+pub enum ViewMode {
+    /// Continuous water with a surface band and foam. The default.
+    #[default]
+    Water,
+    /// Dots coloured by speed (0 to 4 m/s).
+    Speed,
+    /// Dots coloured by density error (−5 % to +5 %).
+    Density,
+    /// Dots coloured by pressure (0 to ρ₀·|g|·domain height).
+    Pressure,
+}
+
+impl ViewMode {
+    /// Every mode, in the order the view key cycles through them.
+    pub const ALL: [ViewMode; 4] = [Self::Water, Self::Speed, Self::Density, Self::Pressure];
+
+    /// The next mode in [`Self::ALL`].
+    pub fn next(self) -> Self {
+        let i = Self::ALL.iter().position(|&m| m == self).unwrap_or(0);
+        Self::ALL[(i + 1) % Self::ALL.len()]
+    }
+
+    /// A short name for the panel and the CLI.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Water => "water",
+            Self::Speed => "speed",
+            Self::Density => "density",
+            Self::Pressure => "pressure",
+        }
+    }
+
+    /// The mode called `name` (as [`Self::name`] gives it).
+    pub fn parse(name: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|m| m.name() == name)
+            .ok_or_else(|| format!("unknown view `{name}` (expected water, speed, density or pressure)"))
+    }
+}
+
+/// How the water is drawn; values are clamped when used.
+#[derive(Resource, Reflect, Clone, Copy, Debug, PartialEq)]
+#[reflect(Resource)]
+pub struct WaterLook {
+    /// Splat radius over particle spacing (1, 1..=4). Default: `2.0`.
+    pub radius: f32,
+    /// Field value of the surface, the inside reading about 1 (1, 0.05..=0.95). Default: `0.4`.
+    pub threshold: f32,
+    /// Speed at which the water turns to foam (m/s, 0.1..=50). Default: `4.0`.
+    pub foam_speed: f32,
+    /// Debug dot radius over particle spacing (1, 0.2..=2). Default: `0.6`.
+    pub dot_radius: f32,
+}
+
+impl Default for WaterLook {
+    fn default() -> Self {
+        Self { radius: 2.0, threshold: 0.4, foam_speed: 4.0, dot_radius: 0.6 }
+    }
+}
+
+/// Logical pixels on the left of the window the view keeps clear (the panel's width).
+#[derive(Resource, Default, Clone, Copy, Debug, PartialEq)]
+pub struct ViewInset(pub f32);
+
+/// The camera that shows the world (and hosts the egui panel).
+#[derive(Component, Debug)]
+pub struct MainCamera;
+
+/// The camera that splats particles into the water field.
+#[derive(Component, Debug)]
+struct FieldCamera;
+
+/// The quads of the field splat or of the debug dots.
+#[derive(Component, Debug)]
+struct ParticleQuads;
+
+/// The GPU-side handles of the particle view.
+#[derive(Resource, Debug)]
+struct ParticleView {
+    capacity: usize,
+    buffer: Handle<ShaderBuffer>,
+    field_material: Handle<ParticleMaterial>,
+    dot_material: Handle<ParticleMaterial>,
+    water_material: Handle<WaterMaterial>,
+    field: Handle<Image>,
+    field_size: UVec2,
+    field_entity: Entity,
+    dots_entity: Entity,
+    surface_entity: Entity,
+    bytes: Vec<u8>,
+}
+
+/// The uniform of [`ParticleMaterial`].
+#[derive(ShaderType, Clone, Copy, Debug, Default, PartialEq)]
+struct ParticleParams {
+    radius: f32,
+    weight: f32,
+    foam_speed: f32,
+    pad: f32,
+}
+
+/// Draws particle quads from the storage buffer: additive field splats or debug dots.
+#[derive(Asset, TypePath, AsBindGroup, Clone, Debug)]
+#[bind_group_data(ParticleKey)]
+struct ParticleMaterial {
+    #[uniform(0)]
+    params: ParticleParams,
+    #[storage(1, read_only)]
+    particles: Handle<ShaderBuffer>,
+    field: bool,
+}
+
+/// The pipeline variant of a [`ParticleMaterial`].
+#[repr(C)]
+#[derive(Eq, PartialEq, Hash, Copy, Clone, Debug)]
+struct ParticleKey {
+    field: bool,
+}
+
+impl From<&ParticleMaterial> for ParticleKey {
+    fn from(m: &ParticleMaterial) -> Self {
+        Self { field: m.field }
+    }
+}
+
+impl Material2d for ParticleMaterial {
+    fn vertex_shader() -> ShaderRef {
+        PARTICLE_SHADER.into()
+    }
+
+    fn fragment_shader() -> ShaderRef {
+        PARTICLE_SHADER.into()
+    }
+
+    fn alpha_mode(&self) -> AlphaMode2d {
+        if self.field { AlphaMode2d::Blend } else { AlphaMode2d::Opaque }
+    }
+
+    fn specialize(
+        descriptor: &mut RenderPipelineDescriptor,
+        _layout: &MeshVertexBufferLayoutRef,
+        key: Material2dKey<Self>,
+    ) -> Result<(), SpecializedMeshPipelineError> {
+        if !key.bind_group_data.field {
+            return Ok(());
+        }
+        // Bevy's 2D blend modes have no additive one: the field sums every splat.
+        let add = BlendComponent {
+            src_factor: BlendFactor::One,
+            dst_factor: BlendFactor::One,
+            operation: BlendOperation::Add,
+        };
+        let fragment = descriptor.fragment.as_mut().expect("a material pipeline has a fragment stage");
+        fragment.shader_defs.push("FIELD".into());
+        for target in fragment.targets.iter_mut().flatten() {
+            target.blend = Some(BlendState { color: add, alpha: add });
+        }
+        Ok(())
+    }
+}
+
+/// The uniform of [`WaterMaterial`].
+#[derive(ShaderType, Clone, Copy, Debug, PartialEq)]
+struct WaterParams {
+    deep: LinearRgba,
+    surface: LinearRgba,
+    foam: LinearRgba,
+    threshold: f32,
+    band: f32,
+    aa: f32,
+    opacity: f32,
+}
+
+/// Thresholds the field into water (full screen, under the walls).
+#[derive(Asset, TypePath, AsBindGroup, Clone, Debug)]
+struct WaterMaterial {
+    #[uniform(0)]
+    params: WaterParams,
+    #[texture(1)]
+    #[sampler(2)]
+    field: Handle<Image>,
+}
+
+impl Material2d for WaterMaterial {
+    fn vertex_shader() -> ShaderRef {
+        WATER_SHADER.into()
+    }
+
+    fn fragment_shader() -> ShaderRef {
+        WATER_SHADER.into()
+    }
+
+    fn alpha_mode(&self) -> AlphaMode2d {
+        AlphaMode2d::Blend
+    }
+}
+
+/// Camera, walls, water and the debug view.
 pub struct RenderPlugin;
 
 impl Plugin for RenderPlugin {
     fn build(&self, app: &mut App) {
-        app.insert_resource(ClearColor(Color::srgb(0.06, 0.07, 0.09)))
-            .add_systems(Startup, spawn_camera)
-            .add_systems(Update, (fit_camera, draw_walls, draw_particles));
+        load_internal_asset!(app, PARTICLE_SHADER, "../assets/shaders/particles.wgsl", Shader::from_wgsl);
+        load_internal_asset!(app, WATER_SHADER, "../assets/shaders/water.wgsl", Shader::from_wgsl);
+        app.add_plugins((
+            Material2dPlugin::<ParticleMaterial>::default(),
+            Material2dPlugin::<WaterMaterial>::default(),
+        ))
+        .insert_resource(ClearColor(BACKGROUND_COLOR))
+        .init_resource::<ViewMode>()
+        .init_resource::<WaterLook>()
+        .init_resource::<ViewInset>()
+        .add_systems(Startup, setup)
+        .add_systems(Update, (fit_camera, resize_field, draw_walls, upload_particles, apply_view).chain());
     }
 }
 
-fn spawn_camera(mut commands: Commands) {
-    commands.spawn((Name::new("camera"), Camera2d));
+/// Field texels per logical window pixel along each axis.
+const FIELD_SCALE: f32 = 0.5;
+
+fn field_image(size: UVec2) -> Image {
+    Image::new_target_texture(size.x, size.y, TextureFormat::Rg16Float, None)
 }
 
-/// Keeps the whole domain in view; `AutoMin` itself follows window resizes.
-fn fit_camera(domain: Res<FluidDomain>, mut cam: Single<(&mut Transform, &mut Projection), With<Camera2d>>) {
-    if !domain.is_changed() {
+/// The static quad mesh: four corners per particle, each carrying its particle's index in z.
+fn quad_mesh(capacity: usize) -> Mesh {
+    let corners = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]];
+    let mut positions = Vec::with_capacity(4 * capacity);
+    let mut indices = Vec::with_capacity(6 * capacity);
+    for i in 0..capacity {
+        // f32 holds every index below 2^24 exactly, far more particles than the view will see.
+        positions.extend(corners.iter().map(|c: &[f32; 2]| [c[0], c[1], i as f32]));
+        let base = 4 * i as u32;
+        indices.extend([base, base + 1, base + 2, base, base + 2, base + 3]);
+    }
+    Mesh::new(PrimitiveTopology::TriangleList, RenderAssetUsages::RENDER_WORLD)
+        .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, positions)
+        .with_inserted_indices(Indices::U32(indices))
+}
+
+fn water_params(look: &WaterLook) -> WaterParams {
+    WaterParams {
+        deep: Color::srgb(0.04, 0.22, 0.55).to_linear(),
+        surface: Color::srgb(0.30, 0.62, 0.92).to_linear(),
+        foam: Color::srgb(0.92, 0.97, 1.0).to_linear(),
+        threshold: look.threshold.clamp(0.05, 0.95),
+        band: 0.5,
+        aa: 0.06,
+        opacity: 0.94,
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn setup(
+    mut commands: Commands,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut images: ResMut<Assets<Image>>,
+    mut buffers: ResMut<Assets<ShaderBuffer>>,
+    mut particle_materials: ResMut<Assets<ParticleMaterial>>,
+    mut water_materials: ResMut<Assets<WaterMaterial>>,
+    look: Res<WaterLook>,
+) {
+    let field_size = UVec2::new(640, 400);
+    let field = images.add(field_image(field_size));
+    let camera =
+        commands.spawn((Name::new("main camera"), Camera2d, MainCamera, Msaa::Off, bevy_egui::PrimaryEguiContext)).id();
+    commands.spawn((
+        Name::new("field camera"),
+        Camera2d,
+        FieldCamera,
+        Camera { order: -1, clear_color: ClearColorConfig::Custom(Color::NONE), ..default() },
+        RenderTarget::Image(field.clone().into()),
+        Msaa::Off,
+        Tonemapping::None,
+        DebandDither::Disabled,
+        RenderLayers::layer(FIELD_LAYER),
+        // A child of the main camera, so both always look at the same spot.
+        ChildOf(camera),
+    ));
+    let capacity = INITIAL_CAPACITY;
+    let bytes = vec![0u8; capacity * 16];
+    let buffer = buffers.add(ShaderBuffer::new(&bytes, RenderAssetUsages::default()));
+    let mesh = meshes.add(quad_mesh(capacity));
+    let particle_material =
+        |field: bool| ParticleMaterial { params: ParticleParams::default(), particles: buffer.clone(), field };
+    let field_material = particle_materials.add(particle_material(true));
+    let dot_material = particle_materials.add(particle_material(false));
+    let field_entity = commands
+        .spawn((
+            Name::new("water splats"),
+            ParticleQuads,
+            Mesh2d(mesh.clone()),
+            MeshMaterial2d(field_material.clone()),
+            NoFrustumCulling,
+            RenderLayers::layer(FIELD_LAYER),
+        ))
+        .id();
+    let dots_entity = commands
+        .spawn((
+            Name::new("particle dots"),
+            ParticleQuads,
+            Mesh2d(mesh),
+            MeshMaterial2d(dot_material.clone()),
+            NoFrustumCulling,
+            Transform::from_xyz(0.0, 0.0, 0.5),
+            Visibility::Hidden,
+        ))
+        .id();
+    let water_material = water_materials.add(WaterMaterial { params: water_params(&look), field: field.clone() });
+    let surface_entity = commands
+        .spawn((
+            Name::new("water surface"),
+            Mesh2d(meshes.add(Rectangle::new(2.0, 2.0))),
+            MeshMaterial2d(water_material.clone()),
+            NoFrustumCulling,
+            Transform::from_xyz(0.0, 0.0, 0.5),
+        ))
+        .id();
+    commands.insert_resource(ParticleView {
+        capacity,
+        buffer,
+        field_material,
+        dot_material,
+        water_material,
+        field,
+        field_size,
+        field_entity,
+        dots_entity,
+        surface_entity,
+        bytes,
+    });
+}
+
+/// Fits the domain into the window right of the panel; both cameras see the same world box.
+fn fit_camera(
+    domain: Res<FluidDomain>,
+    inset: Res<ViewInset>,
+    window: Single<&Window, With<PrimaryWindow>>,
+    mut main: Single<&mut Transform, With<MainCamera>>,
+    mut projections: Query<&mut Projection, With<Camera2d>>,
+) {
+    let win = Vec2::new(window.width(), window.height()).max(Vec2::ONE);
+    let inset = inset.0.clamp(0.0, win.x * 0.5);
+    let avail = Vec2::new(win.x - inset, win.y).max(Vec2::ONE);
+    let r = domain.0;
+    let size = (r.size() * (1.0 + 2.0 * MARGIN)).max(Vec2::splat(1e-3));
+    let metres_per_px = (size / avail).max_element();
+    let center = r.center() - Vec2::X * (0.5 * inset * metres_per_px);
+    let target = center.extend(main.translation.z);
+    if main.translation != target {
+        main.translation = target;
+    }
+    let view = win * metres_per_px;
+    for mut projection in &mut projections {
+        // Read first, write only on a change: a write would re-trigger the camera update.
+        let stale = matches!(&*projection, Projection::Orthographic(o)
+            if !matches!(o.scaling_mode, ScalingMode::Fixed { width, height } if width == view.x && height == view.y));
+        if stale && let Projection::Orthographic(ortho) = &mut *projection {
+            ortho.scaling_mode = ScalingMode::Fixed { width: view.x, height: view.y };
+        }
+    }
+}
+
+/// Keeps the field at half the window's resolution; a new image is made when the window resizes.
+fn resize_field(
+    window: Single<&Window, With<PrimaryWindow>>,
+    mut view: ResMut<ParticleView>,
+    mut images: ResMut<Assets<Image>>,
+    mut water_materials: ResMut<Assets<WaterMaterial>>,
+    mut field_camera: Single<&mut RenderTarget, With<FieldCamera>>,
+) {
+    let size = (Vec2::new(window.width(), window.height()) * FIELD_SCALE).max(Vec2::ONE).as_uvec2();
+    if size == view.field_size {
         return;
     }
-    let r = domain.0;
-    let size = r.size() * (1.0 + 2.0 * MARGIN);
-    let (transform, projection) = &mut *cam;
-    transform.translation = r.center().extend(transform.translation.z);
-    if let Projection::Orthographic(ortho) = &mut **projection {
-        ortho.scaling_mode = ScalingMode::AutoMin { min_width: size.x, min_height: size.y };
+    images.remove(&view.field);
+    view.field = images.add(field_image(size));
+    view.field_size = size;
+    **field_camera = RenderTarget::Image(view.field.clone().into());
+    if let Some(mut m) = water_materials.get_mut(&view.water_material) {
+        m.field = view.field.clone();
     }
 }
 
-/// Gives every new or changed wall a sprite of its rectangle.
+/// Gives every new or changed wall a sprite of its rectangle, drawn over the water.
 fn draw_walls(mut commands: Commands, walls: Query<(Entity, &Wall), Changed<Wall>>) {
     for (e, wall) in &walls {
         let size = wall.0.size().max(Vec2::splat(MIN_WALL_DRAW));
-        commands.entity(e).insert((
-            Sprite::from_color(Color::srgb(0.78, 0.74, 0.66), size),
-            Transform::from_translation(wall.0.center().extend(1.0)),
-        ));
+        commands
+            .entity(e)
+            .insert((Sprite::from_color(WALL_COLOR, size), Transform::from_translation(wall.0.center().extend(1.0))));
     }
 }
 
-/// Dots coloured from deep blue (still) to white (fast); the domain outlined.
-fn draw_particles(mut gizmos: Gizmos, particles: Res<Particles>, domain: Res<FluidDomain>) {
-    gizmos.rect_2d(domain.0.center(), domain.0.size(), Color::srgb(0.78, 0.74, 0.66));
-    let radius = (domain.0.size().max_element() / 400.0).max(0.004);
-    for (p, v) in particles.pos.iter().zip(&particles.vel) {
-        let t = (v.length() / 4.0).min(1.0);
-        let color = Color::srgb(0.1 + 0.8 * t, 0.35 + 0.6 * t, 0.85 + 0.15 * t);
-        gizmos.circle_2d(*p, radius, color).resolution(6);
+/// The debug scalar of one particle in 0..1.
+fn debug_scalar(mode: ViewMode, speed: f32, density: f32, pressure: f32, rest: f32, pressure_scale: f32) -> f32 {
+    let t = match mode {
+        ViewMode::Water | ViewMode::Speed => speed / 4.0,
+        ViewMode::Density => 0.5 + 10.0 * (density / rest - 1.0),
+        ViewMode::Pressure => pressure / pressure_scale,
+    };
+    if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 }
+}
+
+/// Writes the particles into the storage buffer (growing it when needed) and the look into
+/// the materials.
+#[allow(clippy::too_many_arguments)]
+fn upload_particles(
+    particles: Res<Particles>,
+    config: Res<FluidConfig>,
+    domain: Res<FluidDomain>,
+    look: Res<WaterLook>,
+    mode: Res<ViewMode>,
+    mut view: ResMut<ParticleView>,
+    mut buffers: ResMut<Assets<ShaderBuffer>>,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut particle_materials: ResMut<Assets<ParticleMaterial>>,
+    mut water_materials: ResMut<Assets<WaterMaterial>>,
+    mut quads: Query<&mut Mesh2d, With<ParticleQuads>>,
+) {
+    let n = particles.len();
+    let view = &mut *view;
+    if n > view.capacity {
+        view.capacity = n.next_power_of_two();
+        let mesh = meshes.add(quad_mesh(view.capacity));
+        for mut m in &mut quads {
+            m.0 = mesh.clone();
+        }
+        buffers.remove(&view.buffer);
+        view.buffer = buffers.add(ShaderBuffer::new(&vec![0u8; view.capacity * 16], RenderAssetUsages::default()));
     }
+    let rest = config.rest_density.max(1e-3);
+    let pressure_scale = (rest * config.gravity.length() * domain.0.height()).max(1.0);
+    view.bytes.clear();
+    view.bytes.reserve(view.capacity * 16);
+    for i in 0..view.capacity {
+        let v = if i < n {
+            let speed = particles.vel[i].length();
+            let s = debug_scalar(*mode, speed, particles.density[i], particles.pressure[i], rest, pressure_scale);
+            [particles.pos[i].x, particles.pos[i].y, speed, s]
+        } else {
+            [PARKED, PARKED, 0.0, 0.0]
+        };
+        for x in v {
+            view.bytes.extend_from_slice(&x.to_le_bytes());
+        }
+    }
+    if let Some(mut b) = buffers.get_mut(&view.buffer) {
+        b.data = Some(view.bytes.clone());
+    }
+    let spacing = config.spacing.max(1e-4);
+    let radius = look.radius.clamp(1.0, 4.0) * spacing;
+    let field = ParticleParams {
+        radius,
+        // The poly6 profile integrates to πR²/4, so this weight makes a full lattice read 1.
+        weight: 4.0 * spacing * spacing / (std::f32::consts::PI * radius * radius),
+        foam_speed: look.foam_speed.clamp(0.1, 50.0),
+        pad: 0.0,
+    };
+    let dots = ParticleParams { radius: look.dot_radius.clamp(0.2, 2.0) * spacing, ..field };
+    for (handle, params) in [(&view.field_material, field), (&view.dot_material, dots)] {
+        let stale = particle_materials.get(handle).is_some_and(|m| m.particles != view.buffer || m.params != params);
+        if stale && let Some(mut m) = particle_materials.get_mut(handle) {
+            m.params = params;
+            m.particles = view.buffer.clone();
+        }
+    }
+    let water = water_params(&look);
+    if water_materials.get(&view.water_material).is_some_and(|m| m.params != water)
+        && let Some(mut m) = water_materials.get_mut(&view.water_material)
+    {
+        m.params = water;
+    }
+}
+
+/// Shows the water or the dots, and runs the field pass only when the water is shown.
+fn apply_view(
+    mode: Res<ViewMode>,
+    view: Res<ParticleView>,
+    mut visibility: Query<&mut Visibility>,
+    mut field_camera: Single<&mut Camera, With<FieldCamera>>,
+) {
+    if !mode.is_changed() {
+        return;
+    }
+    let water = *mode == ViewMode::Water;
+    let shown = |on: bool| if on { Visibility::Inherited } else { Visibility::Hidden };
+    for (entity, on) in [(view.field_entity, water), (view.surface_entity, water), (view.dots_entity, !water)] {
+        if let Ok(mut v) = visibility.get_mut(entity) {
+            *v = shown(on);
+        }
+    }
+    field_camera.is_active = water;
 }

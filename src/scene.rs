@@ -21,6 +21,8 @@ pub struct SceneSources {
     pub emitted: u64,
     /// Particles removed by sinks so far.
     pub drained: u64,
+    /// Particles removed by the pointer's eraser so far.
+    pub erased: u64,
     /// Simulated time of the first drain (s).
     pub first_drain: Option<f64>,
     /// Particles drained per second, averaged over about the last second (1/s).
@@ -73,6 +75,7 @@ pub fn load_scene(world: &mut World, scene: &Scene) {
         spacing: scene.spacing,
         emitted: 0,
         drained: 0,
+        erased: 0,
         first_drain: None,
         flow_rate: 0.0,
     });

@@ -5,6 +5,7 @@ mod common;
 use bevy::prelude::*;
 use common::*;
 use mazeflow::fluid::{FluidConfig, FluidCounters, FluidSubstep, FluidSystems, Particles, Wall};
+use mazeflow::sim::scene::SolverKind;
 
 #[derive(Resource, Default)]
 struct StageLog(Vec<FluidSystems>);
@@ -48,7 +49,17 @@ fn stages_run_in_the_seeds_order_once_per_substep() {
 
 #[test]
 fn dam_break_front_follows_martin_and_moyce() {
-    let mut app = app_with("dam-break", Some(2000), |_| {});
+    dam_break_front(SolverKind::Wcsph);
+}
+
+#[test]
+fn pbf_dam_break_front_follows_martin_and_moyce() {
+    dam_break_front(SolverKind::Pbf);
+}
+
+/// The surge front at T = 1.2, 2 and 2.5 within 10 % of Martin & Moyce, nothing lost.
+fn dam_break_front(kind: SolverKind) {
+    let mut app = app_with("dam-break", Some(2000), |s| s.solver.kind = kind);
     let n0 = app.world().resource::<Particles>().len();
     let a = 1.0f64;
     let t_scale = (a / (2.0 * 9.81f64)).sqrt();
@@ -67,7 +78,10 @@ fn dam_break_front_follows_martin_and_moyce() {
                 } / a;
                 let reference = martin_moyce(target_t);
                 let err = (z - reference) / reference;
-                println!("T = {target_t}: Z = {z:.3}, Martin & Moyce {reference:.3}, error {:+.1} %", err * 100.0);
+                println!(
+                    "{kind:?} T = {target_t}: Z = {z:.3}, Martin & Moyce {reference:.3}, error {:+.1} %",
+                    err * 100.0
+                );
                 assert!(err.abs() <= 0.10, "T = {target_t}: Z = {z:.3} vs {reference:.3}");
                 checked += 1;
                 break;

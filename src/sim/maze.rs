@@ -7,7 +7,7 @@
 //! order. Rows count from the top (row 0) and columns from the left.
 
 use super::geom::Aabb;
-use super::scene::{Emitter, Scene, Sink, SolverSettings};
+use super::scene::{Emitter, Scene, Sink, SolverKind, SolverSettings};
 use glam::Vec2;
 use rand::{Rng, RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -497,7 +497,8 @@ pub fn pour_scene(maze: &Maze, particles: usize) -> Scene {
             max_live: Some(particles),
         }],
         sinks: vec![Sink { area: Aabb { min: Vec2::ZERO, max: Vec2::new(width, 0.2) } }],
-        solver: SolverSettings { k_gas: 3.0e5, viscosity: 5.0, ..SolverSettings::default() },
+        // PBF: its long steps keep a few thousand particles real-time in the demo.
+        solver: SolverSettings { kind: SolverKind::Pbf, k_gas: 3.0e5, viscosity: 5.0, ..SolverSettings::default() },
     }
 }
 

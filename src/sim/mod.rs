@@ -14,17 +14,20 @@ pub mod grid;
 pub mod kernels;
 pub mod maze;
 pub mod particles;
+pub mod pbf;
 pub mod scene;
 pub mod sources;
 pub mod stats;
 pub mod timestep;
+pub mod tools;
 pub mod walls;
 pub mod wcsph;
 
 use glam::Vec2;
 use grid::SpatialHash;
 use particles::ParticleStore;
-use scene::Scene;
+use pbf::PbfParams;
+use scene::{Scene, SolverKind};
 use timestep::{SubstepClock, stable_dt};
 use walls::{WallResponse, WallSet};
 use wcsph::{ForceReport, SphParams, Threads, for_chunks2};
@@ -89,6 +92,12 @@ pub struct Simulation {
     pub clock: SubstepClock,
     /// Fewest and most substeps per step.
     pub substep_limits: (u32, u32),
+    /// The solver.
+    pub solver: SolverKind,
+    /// PBF settings (used when `solver` is PBF).
+    pub pbf: PbfParams,
+    /// The fastest particle after the last PBF velocity update (m/s), for the next step bound.
+    pub pbf_speed: f32,
 }
 
 impl Simulation {
@@ -105,13 +114,16 @@ impl Simulation {
                 }
             }
         }
-        Self::new(
+        let mut sim = Self::new(
             store,
             walls,
             params,
             scene.solver.wall_response(),
             (scene.solver.min_substeps, scene.solver.max_substeps),
-        )
+        );
+        sim.solver = scene.solver.kind;
+        sim.pbf = scene.solver.pbf_params();
+        sim
     }
 
     /// A simulation of the given particles among `walls`, densities computed.
@@ -132,6 +144,9 @@ impl Simulation {
             threads: Threads::Rayon,
             clock: SubstepClock::default(),
             substep_limits,
+            solver: SolverKind::Wcsph,
+            pbf: PbfParams::default(),
+            pbf_speed: 0.0,
         };
         // Densities and pressures from the start, so the first state is complete and measurable.
         build_hash(&mut sim.store, &mut sim.hash);
@@ -142,9 +157,21 @@ impl Simulation {
     /// One substep through all five stages; returns its length (s).
     pub fn substep(&mut self) -> f32 {
         build_hash(&mut self.store, &mut self.hash);
-        wcsph::compute_density(self.threads, &self.params, &self.hash, Some(&self.walls), &mut self.store);
-        let report = wcsph::compute_forces(self.threads, &self.params, &self.hash, Some(&self.walls), &mut self.store);
-        let dt = integrate(self.threads, &mut self.params, &report, &mut self.store, &mut self.clock);
+        let dt = match self.solver {
+            SolverKind::Wcsph => {
+                wcsph::compute_density(self.threads, &self.params, &self.hash, Some(&self.walls), &mut self.store);
+                let report =
+                    wcsph::compute_forces(self.threads, &self.params, &self.hash, Some(&self.walls), &mut self.store);
+                integrate(self.threads, &mut self.params, &report, &mut self.store, &mut self.clock)
+            }
+            SolverKind::Pbf => {
+                let dt = self.clock.advance(pbf::stable_substep(&self.params, &self.pbf, self.pbf_speed));
+                pbf::solve(self.threads, &self.params, &self.pbf, &self.hash, Some(&self.walls), &mut self.store, dt);
+                self.pbf_speed =
+                    pbf::update_velocities(self.threads, &self.params, &self.pbf, &self.hash, &mut self.store, dt);
+                dt
+            }
+        };
         collide(self.threads, &mut self.store, &self.walls, self.response);
         dt
     }

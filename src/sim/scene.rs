@@ -6,6 +6,7 @@
 
 use super::geom::Aabb;
 use super::kernels::Kernels;
+use super::pbf::PbfParams;
 use super::walls::WallResponse;
 use super::wcsph::SphParams;
 use glam::Vec2;
@@ -63,10 +64,44 @@ pub struct Sink {
     pub area: Aabb,
 }
 
+/// Which solver steps the fluid.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SolverKind {
+    /// Weakly compressible SPH, the seed's solver: stiff, small steps.
+    #[default]
+    Wcsph,
+    /// Position Based Fluids: a density constraint solved by iteration, large steps.
+    Pbf,
+}
+
+impl SolverKind {
+    /// The solver called `name` (`wcsph` or `pbf`).
+    pub fn parse(name: &str) -> Result<Self, String> {
+        match name {
+            "wcsph" => Ok(Self::Wcsph),
+            "pbf" => Ok(Self::Pbf),
+            _ => Err(format!("unknown solver '{name}' (expected wcsph or pbf)")),
+        }
+    }
+}
+
 /// Solver settings a scene may override; every field has a default.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SolverSettings {
+    /// The solver (`wcsph` or `pbf`). Default wcsph.
+    pub kind: SolverKind,
+    /// PBF: constraint iterations per substep (0..=100). Default 4.
+    pub iterations: u32,
+    /// PBF: relaxation ε as a fraction of a full lattice's Σ|∇C|² (1, 1e-6..=10). Default 0.01.
+    pub relaxation: f32,
+    /// PBF: XSPH viscosity c (1, 0..=1). Default 0.05.
+    pub xsph: f32,
+    /// PBF: vorticity confinement ε_ω (0..=10; 0 = off). Default 0.
+    pub vorticity: f32,
+    /// PBF: longest substep (s, 1e-5..=0.1). Default 1/120.
+    pub max_dt: f32,
     /// Support radius over particle spacing, h/dx (1). Default 2.0.
     pub smoothing_ratio: f32,
     /// Rest density ρ₀ (kg/m³). Default 1000.
@@ -91,7 +126,14 @@ pub struct SolverSettings {
 
 impl Default for SolverSettings {
     fn default() -> Self {
+        let pbf = PbfParams::default();
         Self {
+            kind: SolverKind::Wcsph,
+            iterations: pbf.iterations,
+            relaxation: pbf.relaxation,
+            xsph: pbf.xsph,
+            vorticity: pbf.vorticity,
+            max_dt: pbf.max_dt,
             smoothing_ratio: 2.0,
             rest_density: 1000.0,
             k_gas: 5.7e5,
@@ -131,6 +173,19 @@ impl SolverSettings {
                 return err(format!("solver.{name} must be within 0..=1, got {v}"));
             }
         }
+        if self.iterations > 100 {
+            return err(format!("solver.iterations must be within 0..=100, got {}", self.iterations));
+        }
+        for (name, v, lo, hi) in [
+            ("relaxation", self.relaxation, 1e-6, 10.0),
+            ("xsph", self.xsph, 0.0, 1.0),
+            ("vorticity", self.vorticity, 0.0, 10.0),
+            ("max_dt", self.max_dt, 1e-5, 0.1),
+        ] {
+            if !(lo..=hi).contains(&v) {
+                return err(format!("solver.{name} must be within {lo}..={hi}, got {v}"));
+            }
+        }
         if self.min_substeps == 0 || self.min_substeps > self.max_substeps || self.max_substeps > 1_000_000 {
             return err(format!(
                 "solver substeps need 1 <= min_substeps <= max_substeps <= 1000000, got {}..{}",
@@ -138,6 +193,18 @@ impl SolverSettings {
             ));
         }
         Ok(())
+    }
+
+    /// The PBF settings these ask for.
+    pub fn pbf_params(&self) -> PbfParams {
+        PbfParams {
+            iterations: self.iterations,
+            relaxation: self.relaxation,
+            xsph: self.xsph,
+            vorticity: self.vorticity,
+            max_dt: self.max_dt,
+            ..PbfParams::default()
+        }
     }
 
     /// The wall response these settings ask for.
