@@ -6,7 +6,7 @@
 //! solver sees it. Pointer tools run after egui has read the frame's input, and not at all while
 //! the pointer is over the panel.
 
-use crate::fluid::{FluidConfig, FluidCounters, FluidRuntime, Particles, WallCollider};
+use crate::fluid::{FluidConfig, FluidCounters, FluidRuntime, Particles, Solver, WallCollider};
 use crate::maze::{CurrentMaze, MazeConfig, MazeKind, RegenerateMaze};
 use crate::render::{MainCamera, ViewInset, ViewMode, WaterLook};
 use crate::scene::SceneSources;
@@ -419,6 +419,14 @@ fn maze_section(
 
 fn fluid_section(ui: &mut egui::Ui, fluid: &mut FluidConfig, maze: &mut MazeConfig, emitters: &mut [EmitterState]) {
     egui::CollapsingHeader::new("Fluid").default_open(true).show(ui, |ui| {
+        ui.horizontal(|ui| {
+            ui.label("solver");
+            ui.selectable_value(&mut fluid.solver, Solver::Wcsph, "WCSPH");
+            ui.selectable_value(&mut fluid.solver, Solver::Pbf, "PBF");
+        });
+        if fluid.solver == Solver::Pbf {
+            ui.add(egui::Slider::new(&mut fluid.iterations, 0..=20).text("PBF iterations"));
+        }
         ui.horizontal(|ui| {
             for (name, k, mu, sigma) in FLUID_PRESETS {
                 if ui.button(name).clicked() {

@@ -137,3 +137,12 @@ fn maze_json_describes_the_grid_and_bad_settings_are_refused() {
     assert_one_line_error(&["maze", "--algorithm", "prim"], "algorithm");
     assert_one_line_error(&["maze", "--format", "xml"], "--format");
 }
+
+#[test]
+fn bad_demo_and_solver_flags_are_refused_before_any_window_opens() {
+    assert_one_line_error(&["--view", "foo"], "unknown view");
+    assert_one_line_error(&["--screenshot", "shot.jpg"], "must name a .png file");
+    assert_one_line_error(&["--frames", "0"], "--frames must be at least 1");
+    assert_one_line_error(&["--solver", "foo"], "unknown solver");
+    assert_one_line_error(&["headless", "--solver", "sph", "--seconds", "0.1"], "unknown solver");
+}
