@@ -9,7 +9,7 @@ use crate::sim::{
     geom::Aabb,
     grid::SpatialHash,
     particles::ParticleStore,
-    pbf::{PbfParams, PbfReport},
+    pbf::{PbfParams, PbfReport, PbfScratch},
     scene::{SolverKind, SolverSettings},
     stats::FluidStats,
     timestep::SubstepClock,
@@ -62,7 +62,7 @@ pub struct FluidConfig {
     pub iterations: u32,
     /// PBF relaxation ε as a fraction of a full lattice's Σ|∇C|² (1, 1e-6..=10). Default: `0.01`.
     pub relaxation: f32,
-    /// PBF XSPH viscosity (1, 0..=1). Default: `0.05`.
+    /// PBF XSPH viscosity (1, 0..=1). Default: `0.1`.
     pub xsph: f32,
     /// PBF vorticity confinement (0..=10, 0 = off). Default: `0.0`.
     pub vorticity: f32,
@@ -258,13 +258,17 @@ pub struct FluidRuntime {
     pub pbf: PbfParams,
 }
 
-/// What the last PBF substep measured.
-#[derive(Resource, Default, Debug, Clone, Copy)]
+/// What the last PBF substep measured, and its working memory.
+#[derive(Resource, Default, Debug, Clone)]
 pub struct LastPbfReport {
+    /// Neighbour pairs and their kernel values, reused from the solve by the velocity stage.
+    pub scratch: PbfScratch,
     /// Density errors of the last constraint iteration.
     pub report: PbfReport,
     /// Fastest particle after the velocity update (m/s): bounds the next substep.
     pub max_speed: f32,
+    /// Times the governor halved a substep, in all.
+    pub halvings: u64,
 }
 
 /// The walls and domain as the collision stage sees them; rebuilt only when walls change.
@@ -466,8 +470,19 @@ fn density(
         }
         SolverKind::Pbf => {
             let dt = clock.advance(sim::pbf::stable_substep(&rt.params, &rt.pbf, pbf.max_speed));
-            pbf.report =
-                sim::pbf::solve(rt.threads, &rt.params, &rt.pbf, &grid.hash, walls.0.as_ref(), &mut particles.0, dt);
+            let pbf = &mut *pbf;
+            pbf.report = sim::pbf::solve(
+                rt.threads,
+                &rt.params,
+                &rt.pbf,
+                &grid.hash,
+                walls.0.as_ref(),
+                &mut particles.0,
+                &mut pbf.scratch,
+                dt,
+            );
+            clock.shorten(pbf.report.dt);
+            pbf.halvings += u64::from(pbf.report.halvings);
         }
     }
 }
@@ -488,8 +503,9 @@ fn forces(
                 sim::wcsph::compute_forces(rt.threads, &rt.params, &grid.hash, walls.0.as_ref(), &mut particles.0)
         }
         SolverKind::Pbf => {
+            let pbf = &mut *pbf;
             pbf.max_speed =
-                sim::pbf::update_velocities(rt.threads, &rt.params, &rt.pbf, &grid.hash, &mut particles.0, clock.dt)
+                sim::pbf::update_velocities(rt.threads, &rt.params, &rt.pbf, &pbf.scratch, &mut particles.0, clock.dt)
         }
     }
 }

@@ -42,6 +42,8 @@ pub struct Summary {
     pub substeps: u64,
     /// Fixed steps whose substep cap bound.
     pub capped_steps: u64,
+    /// Substeps the PBF governor halved (a density or speed bound broke).
+    pub governor_halvings: u64,
     /// Wall-clock seconds spent stepping.
     pub wall_seconds: f64,
     /// Σ particles over substeps per wall second.
@@ -127,6 +129,7 @@ pub fn summarize(world: &World, scene: &str, wall_seconds: f64) -> Summary {
         steps: c.steps,
         substeps: c.substeps,
         capped_steps: c.capped_steps,
+        governor_halvings: world.resource::<crate::fluid::LastPbfReport>().halvings,
         wall_seconds,
         particle_steps_per_second: if wall_seconds > 0.0 { c.particle_steps as f64 / wall_seconds } else { 0.0 },
         stats,

@@ -10,7 +10,7 @@ use mazeflow::fluid::{FluidCounters, FluidRuntime, Particles};
 use mazeflow::sim::Simulation;
 use mazeflow::sim::geom::Aabb;
 use mazeflow::sim::particles::ParticleStore;
-use mazeflow::sim::scene::Scene;
+use mazeflow::sim::scene::{Scene, SolverKind};
 
 /// Kinetic, compression and potential energy above the domain floor (J per metre of depth).
 fn total_energy(app: &App) -> f64 {
@@ -141,4 +141,60 @@ fn a_particle_at_1000_m_per_s_stops_at_a_zero_thickness_wall() {
     run_checked(&mut app, 0.3, "1000 m/s");
     let p = app.world().resource::<Particles>().pos[0];
     assert!(p.x < 2.5, "stayed on its side of the wall: {p}");
+}
+
+/// The same scene under PBF.
+fn pbf(s: &mut Scene) {
+    s.solver.kind = SolverKind::Pbf;
+}
+
+#[test]
+fn pbf_zero_and_a_hundred_iterations_stay_stable() {
+    for iterations in [0u32, 100] {
+        let mut app = dam(300, |s| {
+            pbf(s);
+            s.solver.iterations = iterations;
+        });
+        run_checked(&mut app, 0.3, &format!("PBF, {iterations} iterations"));
+    }
+}
+
+#[test]
+fn pbf_huge_steps_stay_stable() {
+    // The longest substep a scene may ask for, and frames ten times the usual length.
+    let mut app = dam(400, |s| {
+        pbf(s);
+        s.solver.max_dt = 0.1;
+    });
+    app.world_mut().insert_resource(Time::<Fixed>::from_seconds(1.0 / 6.0));
+    run_checked(&mut app, 1.0, "PBF, max_dt 0.1 s, 1/6 s frames");
+}
+
+#[test]
+fn pbf_coincident_particles_and_one_cell_separate() {
+    let at = Vec2::new(2.0, 0.02);
+    let mut app = with_particles(&[(at, Vec2::ZERO), (at, Vec2::ZERO), (at, Vec2::ZERO)], pbf);
+    run_checked(&mut app, 0.5, "PBF coincident");
+    let p = &app.world().resource::<Particles>().pos;
+    assert!(p[0] != p[1] && p[1] != p[2] && p[0] != p[2], "they moved apart: {p:?}");
+    let pts: Vec<(Vec2, Vec2)> =
+        (0..200).map(|k| (Vec2::new(2.0, 1.0) + Vec2::from_angle(k as f32 * 2.399) * 1e-4, Vec2::ZERO)).collect();
+    run_checked(&mut with_particles(&pts, pbf), 0.5, "PBF one cell");
+}
+
+#[test]
+fn pbf_water_at_1000_m_per_s_stops_at_a_thin_wall_and_the_governor_steps_in() {
+    let wall = Aabb::from_corners(Vec2::new(2.5, 0.0), Vec2::new(2.5, 3.0));
+    let pts: Vec<(Vec2, Vec2)> = (0..20)
+        .map(|k| (Vec2::new(2.3 + 0.01 * (k % 5) as f32, 1.5 + 0.01 * (k / 5) as f32), Vec2::new(1000.0, 0.0)))
+        .collect();
+    let mut app = with_particles(&pts, |s| {
+        pbf(s);
+        s.walls.push(wall);
+    });
+    run_checked(&mut app, 0.3, "PBF 1000 m/s");
+    let p = &app.world().resource::<Particles>().pos;
+    assert!(p.iter().all(|p| p.x < 2.5), "all stayed on their side of the wall: {p:?}");
+    let s = summary(&app);
+    assert!(s.governor_halvings > 0, "a jump from rest to 1000 m/s is subdivided");
 }

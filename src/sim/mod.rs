@@ -26,7 +26,7 @@ pub mod wcsph;
 use glam::Vec2;
 use grid::SpatialHash;
 use particles::ParticleStore;
-use pbf::PbfParams;
+use pbf::{PbfParams, PbfScratch};
 use scene::{Scene, SolverKind};
 use timestep::{SubstepClock, stable_dt};
 use walls::{WallResponse, WallSet};
@@ -98,6 +98,10 @@ pub struct Simulation {
     pub pbf: PbfParams,
     /// The fastest particle after the last PBF velocity update (m/s), for the next step bound.
     pub pbf_speed: f32,
+    /// PBF's working memory.
+    pub pbf_scratch: PbfScratch,
+    /// Times the PBF governor halved a substep.
+    pub halvings: u64,
 }
 
 impl Simulation {
@@ -147,6 +151,8 @@ impl Simulation {
             solver: SolverKind::Wcsph,
             pbf: PbfParams::default(),
             pbf_speed: 0.0,
+            pbf_scratch: PbfScratch::default(),
+            halvings: 0,
         };
         // Densities and pressures from the start, so the first state is complete and measurable.
         build_hash(&mut sim.store, &mut sim.hash);
@@ -166,9 +172,27 @@ impl Simulation {
             }
             SolverKind::Pbf => {
                 let dt = self.clock.advance(pbf::stable_substep(&self.params, &self.pbf, self.pbf_speed));
-                pbf::solve(self.threads, &self.params, &self.pbf, &self.hash, Some(&self.walls), &mut self.store, dt);
-                self.pbf_speed =
-                    pbf::update_velocities(self.threads, &self.params, &self.pbf, &self.hash, &mut self.store, dt);
+                let report = pbf::solve(
+                    self.threads,
+                    &self.params,
+                    &self.pbf,
+                    &self.hash,
+                    Some(&self.walls),
+                    &mut self.store,
+                    &mut self.pbf_scratch,
+                    dt,
+                );
+                self.clock.shorten(report.dt);
+                self.halvings += u64::from(report.halvings);
+                let dt = report.dt;
+                self.pbf_speed = pbf::update_velocities(
+                    self.threads,
+                    &self.params,
+                    &self.pbf,
+                    &self.pbf_scratch,
+                    &mut self.store,
+                    dt,
+                );
                 dt
             }
         };

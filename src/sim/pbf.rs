@@ -12,11 +12,12 @@
 //! `density` ρ, `pressure` λ, `inv_density` 1/ρ and `pressure_term` the vorticity ω.
 
 use super::grid::SpatialHash;
-use super::kernels::Kernels;
+use super::kernels::{COINCIDENT_FRACTION, Kernels};
 use super::particles::ParticleStore;
 use super::walls::{BoundaryTerms, WallSet};
-use super::wcsph::{SphParams, Threads, for_chunks2, map_chunks};
+use super::wcsph::{CHUNK, SphParams, Threads, for_chunks2, map_chunks};
 use glam::Vec2;
+use rayon::prelude::*;
 
 /// The PBF settings of a substep.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -29,15 +30,26 @@ pub struct PbfParams {
     pub scorr_k: f32,
     /// XSPH viscosity c (1, 0..=1).
     pub xsph: f32,
+    /// How much of XSPH the walls get, taken as fluid at rest (1, 0..=1; 0 = free slip).
+    pub wall_drag: f32,
     /// Vorticity-confinement strength ε_ω (m², scaled by the kernel gradient; 0 = off).
     pub vorticity: f32,
     /// Longest substep (s).
     pub max_dt: f32,
     /// CFL number: a particle moves at most this many h per substep.
     pub cfl: f32,
-    /// Largest correction per iteration, in h (1): the governor's hard cap on a jump.
+    /// Largest correction per iteration, in h (1): a hard cap on any jump.
     pub max_correction: f32,
+    /// Governor: a solve that leaves a particle compressed past this (1) is redone at half the
+    /// step. Default 1 (twice the rest density).
+    pub error_bound: f32,
 }
+
+/// Largest total correction per substep over all iterations, in h.
+pub const TOTAL_CORRECTION: f32 = 0.5;
+
+/// Most times the governor halves one substep.
+pub const MAX_HALVINGS: u32 = 6;
 
 impl Default for PbfParams {
     fn default() -> Self {
@@ -45,11 +57,13 @@ impl Default for PbfParams {
             iterations: 4,
             relaxation: 0.01,
             scorr_k: 0.1,
-            xsph: 0.05,
+            xsph: 0.1,
+            wall_drag: 1.0,
             vorticity: 0.0,
             max_dt: 1.0 / 120.0,
             cfl: 1.0,
             max_correction: 0.25,
+            error_bound: 1.0,
         }
     }
 }
@@ -63,6 +77,10 @@ pub struct PbfReport {
     pub mean_error: f32,
     /// Largest compression in the last iteration (1).
     pub max_error: f32,
+    /// Times the governor halved this substep.
+    pub halvings: u32,
+    /// The substep actually taken (s).
+    pub dt: f32,
 }
 
 /// The constants every pass needs, derived once per substep.
@@ -109,9 +127,79 @@ impl Consts {
     }
 }
 
-/// Stage 2 for PBF: takes the substep from `bound` (already clamped by the caller's clock),
-/// predicts positions, and runs the constraint iterations. Returns the density errors of the
-/// last iteration.
+/// Per-substep working memory of PBF, kept between substeps so nothing is reallocated.
+#[derive(Clone, Debug, Default)]
+pub struct PbfScratch {
+    /// Every particle's neighbours within h at the predicted positions (itself included).
+    list: Vec<u32>,
+    /// Particle i's neighbours are `list[start[i]..start[i + 1]]`.
+    start: Vec<u32>,
+    /// Per pair: (m/ρ₀) ∇W_ij (spiky) from the last density pass.
+    grad: Vec<Vec2>,
+    /// Per pair: W_ij (poly6) from the last density pass.
+    w: Vec<f32>,
+    /// Per particle: the walls' terms at the predicted position.
+    boundary: Vec<BoundaryTerms>,
+    /// Velocities before the prediction, for the governor to roll back to.
+    vel0: Vec<Vec2>,
+    /// The cell sort of the predicted positions (the store stays in the substep's order).
+    grid: SpatialHash,
+}
+
+impl PbfScratch {
+    /// Finds the neighbours of every particle at its predicted position `pos`, through a cell
+    /// sort laid out as `layout` (the substep's grid). The predicted positions get their own
+    /// sort: a particle can move more than a cell in a long step, and a search around where it
+    /// was would miss neighbours, even itself.
+    fn find_neighbors(&mut self, threads: Threads, layout: &SpatialHash, pos: &[Vec2], h2: f32) {
+        self.grid.clone_from(layout);
+        self.grid.build(pos);
+        let (grid, order) = (&self.grid, self.grid.order());
+        let mut counts = vec![0u32; pos.len()];
+        let parts = map_chunks(threads, &mut counts[..], |first, counts| {
+            let mut list = Vec::with_capacity(counts.len() * 16);
+            for (n, count) in counts.iter_mut().enumerate() {
+                let xi = pos[first + n];
+                let before = list.len();
+                for range in grid.neighbor_ranges(xi) {
+                    for &j in &order[range] {
+                        if (xi - pos[j as usize]).length_squared() < h2 {
+                            list.push(j);
+                        }
+                    }
+                }
+                *count = (list.len() - before) as u32;
+            }
+            list
+        });
+        self.list.clear();
+        for part in parts {
+            self.list.extend_from_slice(&part);
+        }
+        self.start.clear();
+        self.start.push(0);
+        let mut total = 0;
+        for n in counts {
+            total += n;
+            self.start.push(total);
+        }
+        self.grad.resize(self.list.len(), Vec2::ZERO);
+        self.w.resize(self.list.len(), 0.0);
+    }
+
+    /// The pair range of particle `i`.
+    #[inline]
+    fn pairs(&self, i: usize) -> std::ops::Range<usize> {
+        self.start[i] as usize..self.start[i + 1] as usize
+    }
+}
+
+/// Stage 2 for PBF: predicts positions over `dt` and runs the constraint iterations. The
+/// governor halves the step (up to [`MAX_HALVINGS`] times) while it breaks a bound: a particle
+/// moving more than `cfl` h in it (a speed jumped since the step was chosen), or one left
+/// compressed past `error_bound`. A halving that does not cut the compression by a tenth is
+/// undone. Returns the density errors of the last iteration and the step taken, which the
+/// caller's clock must book instead of `dt`.
 #[allow(clippy::too_many_arguments)]
 pub fn solve(
     threads: Threads,
@@ -120,78 +208,89 @@ pub fn solve(
     hash: &SpatialHash,
     walls: Option<&WallSet>,
     store: &mut ParticleStore,
+    scratch: &mut PbfScratch,
     dt: f32,
 ) -> PbfReport {
     let c = Consts::new(params, pbf);
+    // The CFL floor (the bound at any speed), halved as often as the governor may: the clock
+    // hands halved-off time back as the next substep, so without a floor, halving every
+    // substep would cover the frame like Zeno, never ending.
+    let min_dt = stable_substep(params, pbf, f32::MAX) / (1u32 << MAX_HALVINGS) as f32;
+    let cfl = if pbf.cfl.is_finite() && pbf.cfl > 0.0 { pbf.cfl } else { PbfParams::default().cfl };
+    scratch.vel0.clone_from(&store.vel);
+    let mut dt = dt;
+    let mut halvings = 0;
+    let mut last_error: Option<f32> = None;
+    loop {
+        let fastest = scratch.vel0.iter().map(|v| (*v + params.gravity * dt).length_squared()).fold(0.0, f32::max);
+        let too_fast = fastest.sqrt() * dt > cfl * c.kernels.h;
+        let can_halve = halvings < MAX_HALVINGS && 0.5 * dt >= min_dt;
+        if too_fast && can_halve {
+            // Cheap: the speed is known before any solve.
+            dt *= 0.5;
+            halvings += 1;
+            continue;
+        }
+        let mut report = solve_once(threads, params, pbf, &c, hash, walls, store, scratch, dt);
+        let futile = last_error.is_some_and(|e| report.max_error > 0.9 * e);
+        if futile {
+            // Halving did not help (too few iterations to hold the density at any step, say):
+            // go back to the longer step.
+            dt *= 2.0;
+            halvings -= 1;
+            store.pos.copy_from_slice(&store.prev);
+            store.vel.copy_from_slice(&scratch.vel0);
+            report = solve_once(threads, params, pbf, &c, hash, walls, store, scratch, dt);
+        }
+        if futile || !can_halve || report.max_error <= pbf.error_bound {
+            report.halvings = halvings;
+            report.dt = dt;
+            return report;
+        }
+        // Roll back to the start of the substep and try half of it.
+        store.pos.copy_from_slice(&store.prev);
+        store.vel.copy_from_slice(&scratch.vel0);
+        last_error = Some(report.max_error);
+        dt *= 0.5;
+        halvings += 1;
+    }
+}
+
+/// One prediction and constraint solve over `dt`.
+#[allow(clippy::too_many_arguments)]
+fn solve_once(
+    threads: Threads,
+    params: &SphParams,
+    pbf: &PbfParams,
+    c: &Consts,
+    hash: &SpatialHash,
+    walls: Option<&WallSet>,
+    store: &mut ParticleStore,
+    scratch: &mut PbfScratch,
+    dt: f32,
+) -> PbfReport {
     predict(threads, store, params.gravity, dt);
     // Neighbours and wall terms once per substep, at the predicted positions, as the paper
     // does: corrections are capped at a fraction of h, so the sets barely change over the
     // iterations, and both were most of the cost when recomputed every pass.
-    let near = Neighbors::find(threads, hash, &store.pos, c.kernels.h2);
-    let boundary: Vec<BoundaryTerms> = match walls {
-        Some(w) => map_chunks(threads, &mut store.acc[..], |start, a| {
-            (start..start + a.len()).map(|i| w.boundary_terms(store.pos[i], &c.kernels)).collect::<Vec<_>>()
-        })
-        .into_iter()
-        .flatten()
-        .collect(),
-        None => vec![BoundaryTerms::default(); store.len()],
-    };
-    let mut report = PbfReport::default();
-    for _ in 0..pbf.iterations {
-        report = lambdas(threads, params, &c, &near, &boundary, store);
-        corrections(threads, pbf, &c, &near, &boundary, store);
+    scratch.find_neighbors(threads, hash, &store.pos, c.kernels.h2);
+    scratch.boundary.resize(store.len(), BoundaryTerms::default());
+    if let Some(w) = walls {
+        let pos = &store.pos[..];
+        map_chunks(threads, &mut scratch.boundary[..], |first, out| {
+            for (n, b) in out.iter_mut().enumerate() {
+                *b = w.boundary_terms(pos[first + n], &c.kernels);
+            }
+        });
+    } else {
+        scratch.boundary.fill(BoundaryTerms::default());
     }
-    if pbf.iterations == 0 {
-        report = lambdas(threads, params, &c, &near, &boundary, store);
+    let mut report = lambdas(threads, params, c, scratch, store);
+    for iteration in 0..pbf.iterations {
+        corrections(threads, pbf, c, scratch, store, iteration == 0, dt);
+        report = lambdas(threads, params, c, scratch, store);
     }
     report
-}
-
-/// Every particle's neighbours within h (itself included), flattened.
-struct Neighbors {
-    list: Vec<u32>,
-    /// Particle i's neighbours are `list[start[i]..start[i + 1]]`.
-    start: Vec<u32>,
-}
-
-impl Neighbors {
-    fn find(threads: Threads, hash: &SpatialHash, pos: &[Vec2], h2: f32) -> Self {
-        let mut scratch = vec![(); pos.len()];
-        let parts = map_chunks(threads, &mut scratch[..], |first, chunk| {
-            let mut list = Vec::with_capacity(chunk.len() * 16);
-            let mut counts = Vec::with_capacity(chunk.len());
-            for i in first..first + chunk.len() {
-                let xi = pos[i];
-                let before = list.len();
-                for range in hash.neighbor_ranges(xi) {
-                    let base = range.start;
-                    for (off, &xj) in pos[range].iter().enumerate() {
-                        if (xi - xj).length_squared() < h2 {
-                            list.push((base + off) as u32);
-                        }
-                    }
-                }
-                counts.push((list.len() - before) as u32);
-            }
-            (list, counts)
-        });
-        let mut out = Self { list: Vec::new(), start: Vec::with_capacity(pos.len() + 1) };
-        out.start.push(0);
-        for (list, counts) in parts {
-            out.list.extend_from_slice(&list);
-            for n in counts {
-                let last = *out.start.last().expect("starts with 0");
-                out.start.push(last + n);
-            }
-        }
-        out
-    }
-
-    #[inline]
-    fn of(&self, i: usize) -> &[u32] {
-        &self.list[self.start[i] as usize..self.start[i + 1] as usize]
-    }
 }
 
 /// x ← x + Δt(v + Δt g), keeping the old position in `prev`.
@@ -206,34 +305,68 @@ fn predict(threads: Threads, store: &mut ParticleStore, gravity: Vec2, dt: f32) 
     });
 }
 
-/// Density, constraint and λ of every particle.
+/// One chunk of particles with the pairs they own: the flattened pair list is in particle
+/// order, so a run of particles owns a contiguous run of pairs.
+struct PairChunk<'a> {
+    first: usize,
+    density: &'a mut [f32],
+    lambda: &'a mut [f32],
+    grad: &'a mut [Vec2],
+    w: &'a mut [f32],
+}
+
+/// Density, constraint and λ of every particle, caching each pair's kernel values for the
+/// correction pass, XSPH and vorticity.
 fn lambdas(
     threads: Threads,
     params: &SphParams,
     c: &Consts,
-    near: &Neighbors,
-    boundary: &[BoundaryTerms],
+    scratch: &mut PbfScratch,
     store: &mut ParticleStore,
 ) -> PbfReport {
     let ParticleStore { pos, density, pressure, .. } = store;
     let pos = &pos[..];
+    let PbfScratch { list, start, grad, w, boundary, .. } = scratch;
+    let (list, start, boundary) = (&list[..], &start[..], &boundary[..]);
     let k = &c.kernels;
     let rho0 = params.rest_density;
-    let parts = map_chunks(threads, &mut density[..], |start, rho_out| {
+    let coincident = COINCIDENT_FRACTION * k.h;
+    // Split every array at the same particle boundaries.
+    let mut chunks = Vec::with_capacity(pos.len().div_ceil(CHUNK));
+    let (mut grad, mut w) = (&mut grad[..], &mut w[..]);
+    for (n, (density, lambda)) in density.chunks_mut(CHUNK).zip(pressure.chunks_mut(CHUNK)).enumerate() {
+        let first = n * CHUNK;
+        let pairs = (start[first + density.len()] - start[first]) as usize;
+        let (g, rest_g) = std::mem::take(&mut grad).split_at_mut(pairs);
+        let (wv, rest_w) = std::mem::take(&mut w).split_at_mut(pairs);
+        (grad, w) = (rest_g, rest_w);
+        chunks.push(PairChunk { first, density, lambda, grad: g, w: wv });
+    }
+    let run = |ch: PairChunk| -> (f64, f32) {
         let mut sum_err = 0.0f64;
         let mut max_err = 0.0f32;
-        let mut lambdas = Vec::with_capacity(rho_out.len());
-        for (n, rho_slot) in rho_out.iter_mut().enumerate() {
-            let i = start + n;
+        let base = start[ch.first] as usize;
+        for n in 0..ch.density.len() {
+            let i = ch.first + n;
             let xi = pos[i];
-            let mut sum = 0.0;
-            let mut own = Vec2::ZERO;
-            let mut grad2 = 0.0;
-            for &j in near.of(i) {
-                let r = xi - pos[j as usize];
+            let (mut sum, mut own, mut grad2) = (0.0, Vec2::ZERO, 0.0);
+            let pairs = start[i] as usize..start[i + 1] as usize;
+            for (p, &j) in pairs.clone().zip(&list[pairs]) {
+                let j = j as usize;
+                let r = xi - pos[j];
                 let r2 = r.length_squared();
-                sum += k.poly6(r2);
-                let g = k.spiky_grad(r, r2.sqrt()) * c.volume;
+                let len = r2.sqrt();
+                let wij = k.poly6(r2);
+                // Coincident particles have no direction: push them apart along the spiky
+                // gradient's finite limit, oppositely for the two, as WCSPH does.
+                let g = if len <= coincident && j != i {
+                    k.spiky_grad_limit(if i < j { -Vec2::X } else { Vec2::X })
+                } else {
+                    k.spiky_grad(r, len)
+                } * c.volume;
+                ch.grad[p - base] = g;
+                ch.w[p - base] = wij;
+                sum += wij;
                 own += g;
                 grad2 += g.length_squared();
             }
@@ -244,76 +377,82 @@ fn lambdas(
             let err = (rho / rho0 - 1.0).max(0.0);
             sum_err += f64::from(err);
             max_err = max_err.max(err);
-            *rho_slot = rho;
-            lambdas.push(-err / (grad2 + own.length_squared() + c.epsilon));
+            ch.density[n] = rho;
+            ch.lambda[n] = -err / (grad2 + own.length_squared() + c.epsilon);
         }
-        (lambdas, sum_err, max_err)
-    });
-    let n = pos.len().max(1);
+        (sum_err, max_err)
+    };
+    let parts: Vec<(f64, f32)> = match threads {
+        Threads::Single => chunks.into_iter().map(run).collect(),
+        Threads::Rayon => chunks.into_par_iter().map(run).collect(),
+    };
     let mut report = PbfReport::default();
     let mut sum = 0.0;
-    for (chunk, (l, s, m)) in pressure.chunks_mut(super::wcsph::CHUNK).zip(parts) {
-        chunk.copy_from_slice(&l);
+    for (s, m) in parts {
         sum += s;
         report.max_error = report.max_error.max(m);
     }
-    report.mean_error = (sum / n as f64) as f32;
+    report.mean_error = (sum / pos.len().max(1) as f64) as f32;
     report
 }
 
 /// Position corrections from the λs (Jacobi: all computed, then all applied).
+///
+/// s_corr is not a constraint but a fixed repulsion, so it is applied in the first iteration
+/// only: applied in every one, a hundred iterations pushed a hundred times and the dam break
+/// gained 170× its energy.
 fn corrections(
     threads: Threads,
     pbf: &PbfParams,
     c: &Consts,
-    near: &Neighbors,
-    boundary: &[BoundaryTerms],
+    scratch: &PbfScratch,
     store: &mut ParticleStore,
+    with_scorr: bool,
+    dt: f32,
 ) {
-    let ParticleStore { pos, acc, pressure, .. } = store;
-    let (lambda, k) = (&pressure[..], &c.kernels);
-    let cap = pbf.max_correction.max(0.0) * k.h;
-    {
-        let pos = &pos[..];
-        map_chunks(threads, &mut acc[..], |start, out| {
-            for (n, d) in out.iter_mut().enumerate() {
-                let i = start + n;
-                let xi = pos[i];
-                let li = lambda[i];
-                let mut delta = Vec2::ZERO;
-                for &j in near.of(i) {
-                    let j = j as usize;
-                    let r = xi - pos[j];
-                    let r2 = r.length_squared();
-                    let ratio = k.poly6(r2) * c.inv_wq;
-                    let r4 = ratio * ratio;
-                    let scorr = -c.scorr * r4 * r4;
-                    delta += k.spiky_grad(r, r2.sqrt()) * (li + lambda[j] + scorr);
-                }
-                delta *= c.volume;
-                // The wall's share of ∇C_i, through the particle's own λ (λ < 0: away).
-                delta -= boundary[i].push * li;
-                *d = if delta.is_finite() { delta.clamp_length_max(cap) } else { Vec2::ZERO };
+    let ParticleStore { pos, acc, pressure, prev, vel, .. } = store;
+    let lambda = &pressure[..];
+    let cap = pbf.max_correction.max(0.0) * c.kernels.h;
+    let scorr_scale = if with_scorr { c.scorr } else { 0.0 };
+    map_chunks(threads, &mut acc[..], |first, out| {
+        for (n, d) in out.iter_mut().enumerate() {
+            let i = first + n;
+            let li = lambda[i];
+            let mut delta = Vec2::ZERO;
+            for p in scratch.pairs(i) {
+                let ratio = scratch.w[p] * c.inv_wq;
+                let r4 = ratio * ratio;
+                let scorr = -scorr_scale * r4 * r4;
+                delta += scratch.grad[p] * (li + lambda[scratch.list[p] as usize] + scorr);
             }
-        });
-    }
-    for (x, d) in pos.iter_mut().zip(acc.iter()) {
-        *x += *d;
+            // The wall's share of ∇C_i, through the particle's own λ (λ < 0: away).
+            delta -= scratch.boundary[i].push * li;
+            *d = if delta.is_finite() { delta.clamp_length_max(cap) } else { Vec2::ZERO };
+        }
+    });
+    // The corrections of all iterations together stay within a total cap of the predicted
+    // position, so no number of iterations turns into unbounded speed: Jacobi moves each pair
+    // by both λs, overshoots below ρ₀ where the one-sided constraint cannot pull back, and
+    // without the cap 8 iterations gave 15 m/s in the dam break's first 0.3 s, 100 gave 214.
+    let total = TOTAL_CORRECTION * c.kernels.h;
+    for ((x, d), (x0, v)) in pos.iter_mut().zip(acc.iter()).zip(prev.iter().zip(vel.iter())) {
+        let predicted = *x0 + *v * dt;
+        *x = predicted + (*x + *d - predicted).clamp_length_max(total);
     }
 }
 
-/// Stage 3 for PBF: v = (x* − x)/Δt, then XSPH viscosity and vorticity confinement. Returns the
-/// fastest particle's speed.
+/// Stage 3 for PBF: v = (x* − x)/Δt, then XSPH viscosity and vorticity confinement over the
+/// solve's neighbour pairs. Returns the fastest particle's speed.
 pub fn update_velocities(
     threads: Threads,
     params: &SphParams,
     pbf: &PbfParams,
-    hash: &SpatialHash,
+    scratch: &PbfScratch,
     store: &mut ParticleStore,
     dt: f32,
 ) -> f32 {
-    if dt <= 0.0 {
-        return store.vel.iter().map(|v| v.length()).fold(0.0, f32::max);
+    if dt <= 0.0 || scratch.start.len() != store.len() + 1 {
+        return store.vel.iter().map(|v| v.length_squared()).fold(0.0, f32::max).sqrt();
     }
     let inv_dt = 1.0 / dt;
     {
@@ -326,31 +465,33 @@ pub fn update_velocities(
             *inv = 1.0 / *rho;
         }
     }
-    let k = Kernels::new(params.h);
-    let m = params.mass;
+    let (m, rho0) = (params.mass, params.rest_density);
+    let s = scratch;
     if pbf.vorticity > 0.0 {
-        let ParticleStore { pos, vel, inv_density, pressure_term, acc, .. } = store;
-        let (pos, vel, inv) = (&pos[..], &vel[..], &inv_density[..]);
-        // ω_i = Σ_j V_j (v_j − v_i) × ∇W_ij, a scalar in 2D.
-        map_chunks(threads, &mut pressure_term[..], |start, out| {
+        let ParticleStore { vel, inv_density, pressure_term, acc, .. } = store;
+        let (vel, inv) = (&vel[..], &inv_density[..]);
+        // ω_i = Σ_j (m/ρ_j) (v_j − v_i) × ∇W_ij, a scalar in 2D (grad holds (m/ρ₀)∇W).
+        map_chunks(threads, &mut pressure_term[..], |first, out| {
             for (n, w) in out.iter_mut().enumerate() {
-                let i = start + n;
+                let i = first + n;
                 let mut omega = 0.0;
-                for_neighbors(hash, pos, &k, i, |j, r, len| {
-                    omega += (vel[j] - vel[i]).perp_dot(k.spiky_grad(r, len)) * (m * inv[j]);
-                });
+                for p in s.pairs(i) {
+                    let j = s.list[p] as usize;
+                    omega += (vel[j] - vel[i]).perp_dot(s.grad[p]) * (rho0 * inv[j]);
+                }
                 *w = omega;
             }
         });
         let omega = &pressure_term[..];
         let strength = pbf.vorticity;
-        map_chunks(threads, &mut acc[..], |start, out| {
+        map_chunks(threads, &mut acc[..], |first, out| {
             for (n, f) in out.iter_mut().enumerate() {
-                let i = start + n;
+                let i = first + n;
                 let mut eta = Vec2::ZERO;
-                for_neighbors(hash, pos, &k, i, |j, r, len| {
-                    eta += k.spiky_grad(r, len) * (omega[j].abs() * m * inv[j]);
-                });
+                for p in s.pairs(i) {
+                    let j = s.list[p] as usize;
+                    eta += s.grad[p] * (omega[j].abs() * rho0 * inv[j]);
+                }
                 let n_hat = eta.normalize_or_zero();
                 // N × ω ẑ in the plane.
                 *f = Vec2::new(n_hat.y, -n_hat.x) * (strength * omega[i]);
@@ -362,15 +503,19 @@ pub fn update_velocities(
     }
     if pbf.xsph > 0.0 {
         let c = pbf.xsph.clamp(0.0, 1.0);
-        let ParticleStore { pos, vel, inv_density, acc, .. } = store;
-        let (pos, vel_ro, inv) = (&pos[..], &vel[..], &inv_density[..]);
-        map_chunks(threads, &mut acc[..], |start, out| {
+        let wall_drag = pbf.wall_drag.clamp(0.0, 1.0);
+        let ParticleStore { vel, inv_density, acc, .. } = store;
+        let (vel_ro, inv) = (&vel[..], &inv_density[..]);
+        map_chunks(threads, &mut acc[..], |first, out| {
             for (n, dv) in out.iter_mut().enumerate() {
-                let i = start + n;
+                let i = first + n;
                 let mut sum = Vec2::ZERO;
-                for_neighbors(hash, pos, &k, i, |j, r, _| {
-                    sum += (vel_ro[j] - vel_ro[i]) * (k.poly6(r.length_squared()) * m * inv[j]);
-                });
+                for p in s.pairs(i) {
+                    let j = s.list[p] as usize;
+                    sum += (vel_ro[j] - vel_ro[i]) * (s.w[p] * m * inv[j]);
+                }
+                // The walls' kernel share counts as fluid at rest: a no-slip drag.
+                sum -= vel_ro[i] * (s.boundary[i].share * wall_drag);
                 *dv = sum * c;
             }
         });
@@ -381,25 +526,66 @@ pub fn update_velocities(
     store.vel.iter().map(|v| v.length_squared()).fold(0.0, f32::max).sqrt()
 }
 
-/// Calls `f(j, x_i − x_j, |x_i − x_j|)` for every other particle within h of particle `i`.
-#[inline]
-fn for_neighbors(hash: &SpatialHash, pos: &[Vec2], k: &Kernels, i: usize, mut f: impl FnMut(usize, Vec2, f32)) {
-    let xi = pos[i];
-    for range in hash.neighbor_ranges(xi) {
-        for j in range {
-            let r = xi - pos[j];
-            let r2 = r.length_squared();
-            if j != i && r2 < k.h2 {
-                f(j, r, r2.sqrt());
-            }
-        }
-    }
-}
-
 /// The substep PBF may take: at most `max_dt`, and a particle moving at `max_speed` crosses at
-/// most `cfl` h. Never zero, NaN or infinite.
+/// most `cfl` h, but never below `max_dt` / [`MIN_DT_FRACTION`]. Never zero, NaN or infinite.
+///
+/// The floor matters: speeds are measured from position changes, so at tiny steps the
+/// rounding of resting positions reads as speed, which shortened the step further, and a tank
+/// of water spiralled down to steps of 1e-14 s (then 0/0) without it.
 pub fn stable_substep(params: &SphParams, pbf: &PbfParams, max_speed: f32) -> f32 {
     let max_dt = if pbf.max_dt.is_finite() && pbf.max_dt > 0.0 { pbf.max_dt } else { PbfParams::default().max_dt };
     let cfl = if pbf.cfl.is_finite() && pbf.cfl > 0.0 { pbf.cfl } else { PbfParams::default().cfl };
-    if max_speed.is_finite() && max_speed > 0.0 { max_dt.min(cfl * params.h / max_speed) } else { max_dt }
+    let dt = if max_speed.is_finite() && max_speed > 0.0 { max_dt.min(cfl * params.h / max_speed) } else { max_dt };
+    dt.max(max_dt / MIN_DT_FRACTION)
+}
+
+/// The shortest substep the CFL bound may ask for, as a fraction of `max_dt`; the governor may
+/// halve below it at most [`MAX_HALVINGS`] times.
+pub const MIN_DT_FRACTION: f32 = 64.0;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::Simulation;
+    use crate::sim::scene::{Scene, SolverKind};
+
+    fn dam(n: usize, iterations: u32) -> Simulation {
+        let mut scene = Scene::load("dam-break").unwrap();
+        scene.set_particle_count(n).unwrap();
+        scene.solver.kind = SolverKind::Pbf;
+        scene.solver.iterations = iterations;
+        Simulation::from_scene(&scene)
+    }
+
+    #[test]
+    fn threaded_and_single_runs_are_identical() {
+        let mut a = dam(2000, 4);
+        let mut b = a.clone();
+        a.threads = Threads::Single;
+        b.threads = Threads::Rayon;
+        for _ in 0..10 {
+            a.step(1.0 / 60.0);
+            b.step(1.0 / 60.0);
+        }
+        assert_eq!(a.store, b.store);
+    }
+
+    #[test]
+    fn densities_stay_positive_and_finite_without_iterations() {
+        let mut sim = dam(300, 0);
+        for frame in 0..30 {
+            sim.step(1.0 / 60.0);
+            let s = &sim.store;
+            assert!(
+                s.density.iter().all(|&d| d > 0.0 && d.is_finite()),
+                "frame {frame}: {:?} halvings {} list {} start {} n {}",
+                &s.density[..5],
+                sim.halvings,
+                sim.pbf_scratch.list.len(),
+                sim.pbf_scratch.start.len(),
+                s.len()
+            );
+            assert!(s.vel.iter().all(|v| v.is_finite()), "frame {frame}");
+        }
+    }
 }

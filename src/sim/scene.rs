@@ -96,7 +96,7 @@ pub struct SolverSettings {
     pub iterations: u32,
     /// PBF: relaxation ε as a fraction of a full lattice's Σ|∇C|² (1, 1e-6..=10). Default 0.01.
     pub relaxation: f32,
-    /// PBF: XSPH viscosity c (1, 0..=1). Default 0.05.
+    /// PBF: XSPH viscosity c (1, 0..=1). Default 0.1.
     pub xsph: f32,
     /// PBF: vorticity confinement ε_ω (0..=10; 0 = off). Default 0.
     pub vorticity: f32,

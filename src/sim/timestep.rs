@@ -77,6 +77,14 @@ impl SubstepClock {
         dt
     }
 
+    /// Books only `taken` (s) of the substep [`Self::advance`] just handed out: the rest goes back
+    /// to the time still to cover (the PBF governor took a shorter step).
+    pub fn shorten(&mut self, taken: f32) {
+        let taken = taken.clamp(0.0, self.dt);
+        self.remaining += self.dt - taken;
+        self.dt = taken;
+    }
+
     /// Whether the cap cut this step short (time was dropped, the run slowed down).
     pub fn capped(&self) -> bool {
         self.remaining > 0.0 && self.taken >= self.max_substeps
