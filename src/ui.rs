@@ -274,9 +274,27 @@ struct PanelParams<'w> {
     actions: MessageWriter<'w, DemoAction>,
 }
 
-/// Fluid presets: name, stiffness k_gas (Pa), viscosity μ (Pa·s), surface tension σ (N/m).
-pub const FLUID_PRESETS: [(&str, f32, f32, f32); 3] =
-    [("water", 3.0e5, 5.0, 0.0), ("honey", 3.0e5, 150.0, 0.0), ("soft", 1.0e5, 5.0, 0.0)];
+/// A named fluid for the panel: what each solver needs to look like it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FluidPreset {
+    /// Shown on the button.
+    pub name: &'static str,
+    /// WCSPH stiffness k_gas (Pa).
+    pub k_gas: f32,
+    /// WCSPH viscosity μ (Pa·s).
+    pub viscosity: f32,
+    /// PBF XSPH viscosity (1).
+    pub xsph: f32,
+    /// PBF relaxation (1): larger is softer.
+    pub relaxation: f32,
+}
+
+/// The panel's fluid presets.
+pub const FLUID_PRESETS: [FluidPreset; 3] = [
+    FluidPreset { name: "water", k_gas: 3.0e5, viscosity: 5.0, xsph: 0.1, relaxation: 0.01 },
+    FluidPreset { name: "honey", k_gas: 3.0e5, viscosity: 150.0, xsph: 0.6, relaxation: 0.01 },
+    FluidPreset { name: "soft", k_gas: 1.0e5, viscosity: 5.0, xsph: 0.1, relaxation: 0.2 },
+];
 
 fn panel(mut cx: EguiContexts, mut p: PanelParams) -> Result {
     let ctx = cx.ctx_mut()?;
@@ -428,11 +446,12 @@ fn fluid_section(ui: &mut egui::Ui, fluid: &mut FluidConfig, maze: &mut MazeConf
             ui.add(egui::Slider::new(&mut fluid.iterations, 0..=20).text("PBF iterations"));
         }
         ui.horizontal(|ui| {
-            for (name, k, mu, sigma) in FLUID_PRESETS {
-                if ui.button(name).clicked() {
-                    fluid.k_gas = k;
-                    fluid.viscosity = mu;
-                    fluid.surface_tension = sigma;
+            for preset in FLUID_PRESETS {
+                if ui.button(preset.name).clicked() {
+                    fluid.k_gas = preset.k_gas;
+                    fluid.viscosity = preset.viscosity;
+                    fluid.xsph = preset.xsph;
+                    fluid.relaxation = preset.relaxation;
                 }
             }
         });
@@ -453,9 +472,18 @@ fn fluid_section(ui: &mut egui::Ui, fluid: &mut FluidConfig, maze: &mut MazeConf
                 }
             }
         }
-        ui.add(egui::Slider::new(&mut fluid.viscosity, 0.0..=500.0).logarithmic(true).text("viscosity (Pa·s)"));
-        ui.add(egui::Slider::new(&mut fluid.k_gas, 1.0e4..=3.0e6).logarithmic(true).text("stiffness (Pa)"));
-        ui.add(egui::Slider::new(&mut fluid.surface_tension, 0.0..=2.0).text("surface tension (N/m)"));
+        // Only what the running solver reads: the other's settings would do nothing.
+        if fluid.solver == Solver::Pbf {
+            ui.add(egui::Slider::new(&mut fluid.xsph, 0.0..=1.0).text("XSPH viscosity"));
+            ui.add(
+                egui::Slider::new(&mut fluid.relaxation, 1e-3..=1.0).logarithmic(true).text("softness (relaxation)"),
+            );
+            ui.add(egui::Slider::new(&mut fluid.vorticity, 0.0..=1.0).text("vorticity confinement"));
+        } else {
+            ui.add(egui::Slider::new(&mut fluid.viscosity, 0.0..=500.0).logarithmic(true).text("viscosity (Pa·s)"));
+            ui.add(egui::Slider::new(&mut fluid.k_gas, 1.0e4..=3.0e6).logarithmic(true).text("stiffness (Pa)"));
+            ui.add(egui::Slider::new(&mut fluid.surface_tension, 0.0..=2.0).text("surface tension (N/m)"));
+        }
         ui.add(egui::Slider::new(&mut fluid.min_substeps, 1..=64).text("min substeps"));
         ui.add(egui::Slider::new(&mut fluid.max_substeps, 1..=4000).logarithmic(true).text("max substeps"));
         let mut g = fluid.gravity.length();
