@@ -10,6 +10,7 @@
 //! | [`demo`] | the windowed demo: `DefaultPlugins` plus the plugins above |
 //! | [`render`] | `RenderPlugin`: camera, wall sprites, the water shader and the debug view |
 //! | [`ui`] | `UiPlugin`: the egui panel, keys and pointer tools |
+//! | [`trade`] | the speed/accuracy sweep behind `mazeflow trade` |
 #![warn(missing_docs)]
 
 pub mod demo;
@@ -19,4 +20,5 @@ pub mod maze;
 pub mod render;
 pub mod scene;
 pub mod sim;
+pub mod trade;
 pub mod ui;

@@ -7,7 +7,8 @@ use mazeflow::render::ViewMode;
 use mazeflow::sim::maze::{
     Maze, MazeAlgorithm, MazeLayout, MazeSettings, POUR_PARTICLE_RANGE, POUR_PARTICLES, pour_scene,
 };
-use mazeflow::sim::scene::{Scene, SolverKind};
+use mazeflow::sim::scene::{Preset, Scene, SolverKind};
+use mazeflow::trade;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -27,6 +28,9 @@ struct Cli {
     /// The solver: wcsph or pbf (default: the scene's).
     #[arg(long)]
     solver: Option<String>,
+    /// A speed/accuracy preset: fast, balanced or accurate (before --solver).
+    #[arg(long)]
+    preset: Option<String>,
     /// Run this many frames, print the counted frame rate and exit.
     #[arg(long)]
     frames: Option<u32>,
@@ -73,9 +77,22 @@ enum Command {
         /// The solver: wcsph or pbf (default: the scene's).
         #[arg(long)]
         solver: Option<String>,
+        /// A speed/accuracy preset: fast, balanced or accurate (before --solver).
+        #[arg(long)]
+        preset: Option<String>,
         /// The maze of the `maze` scene.
         #[command(flatten)]
         maze: MazeArgs,
+    },
+    /// Sweep solver, step, stiffness or iterations and particle count on the dam break; write
+    /// trade.csv and trade.png (cost against error, Pareto front marked).
+    Trade {
+        /// Particle counts to sweep, comma-separated.
+        #[arg(long, default_value = "2000,8000")]
+        particles: String,
+        /// Directory for trade.csv and trade.png.
+        #[arg(long, default_value = ".")]
+        out: PathBuf,
     },
     /// Generate a maze and print it with its statistics.
     #[command(allow_negative_numbers = true)]
@@ -148,15 +165,17 @@ fn main() -> ExitCode {
     let result = match cli.command {
         None => demo_options(&cli)
             .and_then(|opts| {
-                load(&cli.scene, cli.particles, &cli.maze, cli.solver.as_deref()).map(|scene| (scene, opts))
+                load(&cli.scene, cli.particles, &cli.maze, cli.preset.as_deref(), cli.solver.as_deref())
+                    .map(|scene| (scene, opts))
             })
             .and_then(|(scene, opts)| mazeflow::demo::run(scene, opts)),
-        Some(Command::Headless { scene, seconds, particles, json, dump, single_thread, solver, maze }) => {
+        Some(Command::Headless { scene, seconds, particles, json, dump, single_thread, solver, preset, maze }) => {
             check_seconds(seconds)
-                .and_then(|()| load(&scene, particles, &maze, solver.as_deref()))
+                .and_then(|()| load(&scene, particles, &maze, preset.as_deref(), solver.as_deref()))
                 .and_then(|scene| headless_command(scene, seconds, json, dump, single_thread))
         }
         Some(Command::Maze { maze, format }) => maze.settings().and_then(|s| maze_command(&s, &format)),
+        Some(Command::Trade { particles, out }) => trade_command(&particles, &out),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -165,6 +184,43 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
     }
+}
+
+/// Runs the sweep and writes its CSV and plot into `out`.
+fn trade_command(particles: &str, out: &std::path::Path) -> Result<(), String> {
+    let counts = particles
+        .split(',')
+        .map(|s| s.trim().parse::<usize>().ok().filter(|n| (100..=200_000).contains(n)))
+        .collect::<Option<Vec<_>>>()
+        .ok_or_else(|| format!("--particles must be comma-separated counts within 100..=200000, got '{particles}'"))?;
+    if !out.is_dir() {
+        return Err(format!("--out must be an existing directory, got '{}'", out.display()));
+    }
+    let configs = trade::default_configs(&counts);
+    let mut rows = Vec::with_capacity(configs.len());
+    for (k, config) in configs.iter().enumerate() {
+        let row = trade::run(config)?;
+        eprintln!(
+            "[{}/{}] {:<26} {:>7.2} s wall, front error {:>5.1} %, mean density error {:>5.2} %{}",
+            k + 1,
+            configs.len(),
+            config.label(),
+            row.wall_seconds,
+            100.0 * row.front_error(),
+            100.0 * row.mean_density_error,
+            if row.escaped > 0 { format!(", {} escaped", row.escaped) } else { String::new() }
+        );
+        rows.push(row);
+    }
+    trade::mark_pareto(&mut rows);
+    let (csv, png) = (out.join("trade.csv"), out.join("trade.png"));
+    trade::write_csv(&rows, &csv).map_err(|e| format!("cannot write {}: {e}", csv.display()))?;
+    trade::plot_png(&rows, &png).map_err(|e| format!("cannot write {}: {e}", png.display()))?;
+    for r in rows.iter().filter(|r| r.pareto) {
+        println!("pareto: {}", r.config.label());
+    }
+    println!("wrote {} and {}", csv.display(), png.display());
+    Ok(())
 }
 
 /// The demo's flags, checked.
@@ -228,7 +284,14 @@ fn maze_command(settings: &MazeSettings, format: &str) -> Result<(), String> {
 
 /// A scene by name or path, at about `particles` particles if given; `maze` is the pour scene
 /// through the maze the flags describe.
-fn load(scene: &str, particles: Option<usize>, maze: &MazeArgs, solver: Option<&str>) -> Result<Scene, String> {
+fn load(
+    scene: &str,
+    particles: Option<usize>,
+    maze: &MazeArgs,
+    preset: Option<&str>,
+    solver: Option<&str>,
+) -> Result<Scene, String> {
+    let preset = preset.map(Preset::parse).transpose()?;
     let solver = solver.map(SolverKind::parse).transpose()?;
     let mut scene = if scene == "maze" {
         maze_scene(maze, particles)?
@@ -239,6 +302,10 @@ fn load(scene: &str, particles: Option<usize>, maze: &MazeArgs, solver: Option<&
         }
         scene
     };
+    if let Some(preset) = preset {
+        preset.apply(&mut scene.solver);
+        scene.preset = Some(preset);
+    }
     if let Some(kind) = solver {
         scene.solver.kind = kind;
     }

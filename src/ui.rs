@@ -12,7 +12,7 @@ use crate::render::{MainCamera, ViewInset, ViewMode, WaterLook};
 use crate::scene::SceneSources;
 use crate::sim::geom::Aabb;
 use crate::sim::maze::POUR_PARTICLE_RANGE;
-use crate::sim::scene::Emitter;
+use crate::sim::scene::{Emitter, Preset};
 use crate::sim::sources::EmitterState;
 use crate::sim::stats::FluidStats;
 use crate::sim::tools::{self, Stir};
@@ -442,8 +442,26 @@ fn fluid_section(ui: &mut egui::Ui, fluid: &mut FluidConfig, maze: &mut MazeConf
             ui.selectable_value(&mut fluid.solver, Solver::Wcsph, "WCSPH");
             ui.selectable_value(&mut fluid.solver, Solver::Pbf, "PBF");
         });
+        ui.horizontal(|ui| {
+            ui.label("preset");
+            for preset in Preset::ALL {
+                if ui.button(preset.name()).clicked() {
+                    let mut settings = fluid.settings();
+                    preset.apply(&mut settings);
+                    *fluid = FluidConfig {
+                        parallel: fluid.parallel,
+                        ..FluidConfig::from_settings(&settings, fluid.spacing, fluid.gravity)
+                    };
+                }
+            }
+        });
         if fluid.solver == Solver::Pbf {
             ui.add(egui::Slider::new(&mut fluid.iterations, 0..=20).text("PBF iterations"));
+            ui.add(
+                egui::Slider::new(&mut fluid.max_dt, 1.0 / 960.0..=1.0 / 30.0)
+                    .logarithmic(true)
+                    .text("PBF longest substep (s)"),
+            );
         }
         ui.horizontal(|ui| {
             for preset in FLUID_PRESETS {

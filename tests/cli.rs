@@ -146,3 +146,32 @@ fn bad_demo_and_solver_flags_are_refused_before_any_window_opens() {
     assert_one_line_error(&["--solver", "foo"], "unknown solver");
     assert_one_line_error(&["headless", "--solver", "sph", "--seconds", "0.1"], "unknown solver");
 }
+
+#[test]
+fn presets_are_named_and_a_bad_one_is_refused() {
+    let out = mazeflow(&[
+        "headless",
+        "--scene",
+        "dam-break",
+        "--particles",
+        "300",
+        "--seconds",
+        "0.05",
+        "--preset",
+        "fast",
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let json: serde_json::Value =
+        serde_json::from_str(String::from_utf8_lossy(&out.stdout).lines().last().unwrap()).unwrap();
+    assert!(json["governor_halvings"].is_u64() && json["escaped"] == 0);
+    assert_one_line_error(&["headless", "--preset", "turbo", "--seconds", "0.1"], "unknown preset");
+    assert_one_line_error(&["--preset", "turbo"], "unknown preset");
+}
+
+#[test]
+fn trade_refuses_bad_counts_and_missing_directories() {
+    assert_one_line_error(&["trade", "--particles", "2000,x"], "comma-separated counts");
+    assert_one_line_error(&["trade", "--particles", "10"], "comma-separated counts");
+    assert_one_line_error(&["trade", "--out", "/nonexistent/dir"], "existing directory");
+}

@@ -5,6 +5,7 @@ mod common;
 use bevy::prelude::*;
 use common::*;
 use mazeflow::fluid::{FluidConfig, FluidCounters, FluidSubstep, FluidSystems, Particles, Wall};
+use mazeflow::sim::reference::martin_moyce;
 use mazeflow::sim::scene::SolverKind;
 
 #[derive(Resource, Default)]

@@ -499,6 +499,7 @@ pub fn pour_scene(maze: &Maze, particles: usize) -> Scene {
         sinks: vec![Sink { area: Aabb { min: Vec2::ZERO, max: Vec2::new(width, 0.2) } }],
         // PBF: its long steps keep a few thousand particles real-time in the demo.
         solver: SolverSettings { kind: SolverKind::Pbf, k_gas: 3.0e5, viscosity: 5.0, ..SolverSettings::default() },
+        preset: None,
     }
 }
 

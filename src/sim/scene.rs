@@ -261,6 +261,64 @@ pub struct Scene {
     /// Solver settings.
     #[serde(default)]
     pub solver: SolverSettings,
+    /// A named trade of speed for accuracy, applied over `solver` when the scene loads.
+    #[serde(default)]
+    pub preset: Option<Preset>,
+}
+
+/// Named points on the measured speed/accuracy front (`mazeflow trade`, see the README).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Preset {
+    /// PBF, 2 iterations, substeps up to 1/120 s: the cheapest run on the front.
+    Fast,
+    /// PBF, 4 iterations, substeps up to 1/240 s: under 1 % mean density error at 2× fast's cost.
+    Balanced,
+    /// WCSPH at full stiffness: within 5 % of Martin & Moyce, 0.1 % density error, 10× the cost.
+    Accurate,
+}
+
+impl Preset {
+    /// Every preset, cheapest first.
+    pub const ALL: [Preset; 3] = [Self::Fast, Self::Balanced, Self::Accurate];
+
+    /// The name the CLI and scene files use.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Fast => "fast",
+            Self::Balanced => "balanced",
+            Self::Accurate => "accurate",
+        }
+    }
+
+    /// The preset called `name`.
+    pub fn parse(name: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|p| p.name() == name)
+            .ok_or_else(|| format!("unknown preset '{name}' (expected fast, balanced or accurate)"))
+    }
+
+    /// Sets the solver fields this preset chooses; everything else is left as it was.
+    pub fn apply(self, s: &mut SolverSettings) {
+        let pbf = PbfParams::default();
+        match self {
+            Self::Fast => {
+                s.kind = SolverKind::Pbf;
+                s.iterations = 2;
+                s.max_dt = 1.0 / 120.0;
+            }
+            Self::Balanced => {
+                s.kind = SolverKind::Pbf;
+                s.iterations = pbf.iterations;
+                s.max_dt = 1.0 / 240.0;
+            }
+            Self::Accurate => {
+                s.kind = SolverKind::Wcsph;
+                s.k_gas = SolverSettings::default().k_gas;
+            }
+        }
+    }
 }
 
 fn default_gravity() -> Vec2 {
@@ -270,8 +328,11 @@ fn default_gravity() -> Vec2 {
 impl Scene {
     /// Parses RON text; `origin` names the text in messages.
     pub fn from_ron(text: &str, origin: &str) -> Result<Self, SceneError> {
-        let scene: Scene = ron::from_str(text)
+        let mut scene: Scene = ron::from_str(text)
             .map_err(|e| SceneError(format!("{origin}:{}:{}: {}", e.span.start.line, e.span.start.col, e.code)))?;
+        if let Some(preset) = scene.preset {
+            preset.apply(&mut scene.solver);
+        }
         scene.validate().map_err(|e| SceneError(format!("{origin}: {e}")))?;
         Ok(scene)
     }
@@ -391,6 +452,20 @@ impl Scene {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn presets_parse_apply_and_load_from_a_scene_file() {
+        for p in Preset::ALL {
+            assert_eq!(Preset::parse(p.name()), Ok(p));
+            let mut s = SolverSettings::default();
+            p.apply(&mut s);
+            assert!(s.validate().is_ok(), "{p:?} gives valid settings");
+        }
+        assert!(Preset::parse("turbo").unwrap_err().contains("fast, balanced or accurate"));
+        let text = r#"(name: "p", domain: (min: (0, 0), max: (1, 1)), spacing: 0.05, preset: Some(fast))"#;
+        let scene = Scene::from_ron(text, "p.ron").unwrap();
+        assert_eq!((scene.solver.kind, scene.solver.iterations), (SolverKind::Pbf, 2));
+    }
 
     #[test]
     fn builtins_parse_and_validate() {

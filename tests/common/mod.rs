@@ -7,25 +7,6 @@ use mazeflow::headless::{Summary, create_app, summarize};
 use mazeflow::scene::load_scene;
 use mazeflow::sim::scene::Scene;
 
-/// Martin & Moyce (1952), Z = x/a against T = t √(2g/a) (docs/sph-reference.md).
-pub const MARTIN_MOYCE: [(f64, f64); 8] = [
-    (0.832, 1.217),
-    (1.219, 1.474),
-    (1.997, 2.292),
-    (2.547, 2.995),
-    (3.345, 4.134),
-    (4.034, 4.944),
-    (4.418, 5.881),
-    (5.091, 6.980),
-];
-
-/// Linear interpolation in the Martin & Moyce table.
-pub fn martin_moyce(t: f64) -> f64 {
-    let w = MARTIN_MOYCE.windows(2).find(|w| t <= w[1].0).unwrap_or(&MARTIN_MOYCE[6..8]);
-    let (a, b) = (w[0], w[1]);
-    a.1 + (t - a.0) / (b.0 - a.0) * (b.1 - a.1)
-}
-
 /// A headless App with `scene` loaded, optionally at about `particles` particles.
 pub fn app_with(scene: &str, particles: Option<usize>, edit: impl FnOnce(&mut Scene)) -> App {
     let mut s = Scene::load(scene).expect("built-in scene");

@@ -1,0 +1,317 @@
+//! `mazeflow trade`: the speed/accuracy sweep. Each configuration runs the Martin & Moyce dam
+//! break to T = 3 on the core driver (no Bevy around it) and is scored by cost (wall seconds)
+//! against error (surge-front error and mean density error); the non-dominated runs form the
+//! Pareto front. Results go to a CSV and a PNG plot.
+
+use crate::sim::Simulation;
+use crate::sim::reference::martin_moyce;
+use crate::sim::scene::{Scene, SolverKind};
+use crate::sim::stats::FluidStats;
+use plotters::prelude::*;
+use std::io::Write;
+use std::path::Path;
+use std::time::Instant;
+
+/// The dimensionless times the front is scored at.
+pub const FRONT_TIMES: [f64; 4] = [1.2, 2.0, 2.5, 3.0];
+
+/// One configuration of the sweep.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TradeConfig {
+    /// Solver.
+    pub solver: SolverKind,
+    /// Particles in the column.
+    pub particles: usize,
+    /// WCSPH stiffness k_gas (Pa); unused by PBF.
+    pub k_gas: f32,
+    /// PBF iterations; unused by WCSPH.
+    pub iterations: u32,
+    /// PBF longest substep (s); unused by WCSPH, whose step the stability bound sets.
+    pub max_dt: f32,
+}
+
+impl TradeConfig {
+    /// A short label, e.g. `pbf n=8000 it=4 dt=1/120`.
+    pub fn label(&self) -> String {
+        match self.solver {
+            SolverKind::Wcsph => format!("wcsph n={} k={:.1e}", self.particles, self.k_gas),
+            SolverKind::Pbf => {
+                format!("pbf n={} it={} dt=1/{:.0}", self.particles, self.iterations, 1.0 / self.max_dt)
+            }
+        }
+    }
+
+    /// The dam-break scene this configuration runs.
+    pub fn scene(&self) -> Result<Scene, String> {
+        let mut scene = Scene::load("dam-break").map_err(|e| e.to_string())?;
+        scene.set_particle_count(self.particles).map_err(|e| e.to_string())?;
+        scene.solver.kind = self.solver;
+        scene.solver.k_gas = self.k_gas;
+        scene.solver.iterations = self.iterations;
+        scene.solver.max_dt = self.max_dt;
+        scene.validate().map_err(|e| e.to_string())?;
+        Ok(scene)
+    }
+}
+
+/// What one configuration measured.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TradeRow {
+    /// The configuration.
+    pub config: TradeConfig,
+    /// Wall seconds to reach T = 3.
+    pub wall_seconds: f64,
+    /// Front error at each of [`FRONT_TIMES`] against Martin & Moyce (1, signed).
+    pub front_errors: [f64; 4],
+    /// Mean over frames of the mean compression (1).
+    pub mean_density_error: f64,
+    /// Largest compression seen in any frame (1).
+    pub max_density_error: f64,
+    /// Particles inside a wall or outside the domain at the end.
+    pub escaped: usize,
+    /// Substeps taken.
+    pub substeps: u64,
+    /// Whether no other run is cheaper and at least as accurate on both errors.
+    pub pareto: bool,
+}
+
+impl TradeRow {
+    /// The largest front error over [`FRONT_TIMES`] (1, unsigned).
+    pub fn front_error(&self) -> f64 {
+        self.front_errors.iter().fold(0.0, |m, e| m.max(e.abs()))
+    }
+}
+
+/// The default sweep: both solvers at 2k and 8k particles, WCSPH over stiffness, PBF over
+/// iterations × longest substep.
+pub fn default_configs(particles: &[usize]) -> Vec<TradeConfig> {
+    let mut out = Vec::new();
+    for &n in particles {
+        for k_gas in [5.7e4, 1.9e5, 5.7e5] {
+            out.push(TradeConfig {
+                solver: SolverKind::Wcsph,
+                particles: n,
+                k_gas,
+                iterations: 0,
+                max_dt: 1.0 / 120.0,
+            });
+        }
+        for iterations in [2, 4, 8] {
+            for max_dt in [1.0 / 60.0, 1.0 / 120.0, 1.0 / 240.0] {
+                out.push(TradeConfig { solver: SolverKind::Pbf, particles: n, k_gas: 5.7e5, iterations, max_dt });
+            }
+        }
+    }
+    out
+}
+
+/// Runs one configuration to T = 3 in 1/60 s frames, interpolating the front between frames.
+pub fn run(config: &TradeConfig) -> Result<TradeRow, String> {
+    let scene = config.scene()?;
+    let a = scene.fluid.first().map_or(1.0, |b| f64::from(b.max.x - b.min.x));
+    let g = f64::from(scene.gravity.length());
+    let t_of = |tt: f64| tt * (a / (2.0 * g)).sqrt();
+    let end = t_of(3.0);
+    let mut sim = Simulation::from_scene(&scene);
+    let front = |sim: &Simulation| f64::from(sim.store.pos.iter().map(|p| p.x).fold(f32::MIN, f32::max));
+    let mut fronts = [None; 4];
+    let (mut t, mut prev) = (0.0f64, (0.0f64, front(&sim)));
+    let (mut err_sum, mut frames, mut max_err) = (0.0f64, 0u32, 0.0f64);
+    let mut substeps = 0u64;
+    let start = Instant::now();
+    while t < end - 1e-9 {
+        let step = (1.0 / 60.0f64).min(end - t);
+        substeps += u64::from(sim.step(step as f32));
+        t += step;
+        let now = (t, front(&sim));
+        for (k, tt) in FRONT_TIMES.iter().enumerate() {
+            let goal = t_of(*tt);
+            if fronts[k].is_none() && now.0 >= goal - 1e-9 {
+                let w = if now.0 > prev.0 { (goal - prev.0) / (now.0 - prev.0) } else { 1.0 };
+                fronts[k] = Some((prev.1 + w * (now.1 - prev.1)) / a);
+            }
+        }
+        prev = now;
+        let stats = FluidStats::measure(&sim.store, &sim.walls, &sim.params);
+        err_sum += f64::from(stats.mean_density_error);
+        max_err = max_err.max(f64::from(stats.max_density_error));
+        frames += 1;
+    }
+    let wall_seconds = start.elapsed().as_secs_f64();
+    let stats = FluidStats::measure(&sim.store, &sim.walls, &sim.params);
+    let mut front_errors = [0.0; 4];
+    for (k, tt) in FRONT_TIMES.iter().enumerate() {
+        let z = fronts[k].ok_or("the run ended before T = 3")?;
+        front_errors[k] = z / martin_moyce(*tt) - 1.0;
+    }
+    Ok(TradeRow {
+        config: *config,
+        wall_seconds,
+        front_errors,
+        mean_density_error: err_sum / f64::from(frames.max(1)),
+        max_density_error: max_err,
+        escaped: stats.escaped + stats.nonfinite,
+        substeps,
+        pareto: false,
+    })
+}
+
+/// Marks the runs no other run dominates: at most as costly, with at most the front error and
+/// at most the mean density error, and better in one of them.
+pub fn mark_pareto(rows: &mut [TradeRow]) {
+    let key = |r: &TradeRow| (r.wall_seconds, r.front_error(), r.mean_density_error);
+    let keys: Vec<_> = rows.iter().map(key).collect();
+    for (i, row) in rows.iter_mut().enumerate() {
+        let (c, f, d) = keys[i];
+        row.pareto = row.escaped == 0
+            && !keys
+                .iter()
+                .enumerate()
+                .any(|(j, &(c2, f2, d2))| j != i && c2 <= c && f2 <= f && d2 <= d && (c2 < c || f2 < f || d2 < d));
+    }
+}
+
+/// Writes the rows as CSV.
+pub fn write_csv(rows: &[TradeRow], path: &Path) -> std::io::Result<()> {
+    let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
+    writeln!(
+        out,
+        "solver,particles,k_gas,iterations,max_dt,wall_seconds,substeps,front_error_t1.2,front_error_t2.0,\
+         front_error_t2.5,front_error_t3.0,max_front_error,mean_density_error,max_density_error,escaped,pareto"
+    )?;
+    for r in rows {
+        let c = &r.config;
+        let solver = match c.solver {
+            SolverKind::Wcsph => "wcsph",
+            SolverKind::Pbf => "pbf",
+        };
+        let e = r.front_errors;
+        writeln!(
+            out,
+            "{solver},{},{},{},{},{:.4},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.5},{:.4},{},{}",
+            c.particles,
+            c.k_gas,
+            c.iterations,
+            c.max_dt,
+            r.wall_seconds,
+            r.substeps,
+            e[0],
+            e[1],
+            e[2],
+            e[3],
+            r.front_error(),
+            r.mean_density_error,
+            r.max_density_error,
+            r.escaped,
+            r.pareto
+        )?;
+    }
+    out.flush()
+}
+
+/// Plots cost against each error, solvers in two colours, the Pareto front ringed, into a PNG.
+pub fn plot_png(rows: &[TradeRow], path: &Path) -> Result<(), String> {
+    let (w, h) = (1200u32, 520u32);
+    let mut buf = vec![0u8; (w * h * 3) as usize];
+    plotters::style::register_font("sans-serif", FontStyle::Normal, epaint_default_fonts::UBUNTU_LIGHT)
+        .map_err(|_| "cannot load the plot font".to_string())?;
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let panels = root.split_evenly((1, 2));
+        let cost = |r: &TradeRow| r.wall_seconds.max(1e-3);
+        let (lo, hi) = rows.iter().map(cost).fold((f64::MAX, f64::MIN), |(a, b), c| (a.min(c), b.max(c)));
+        let (lo, hi) = if lo <= hi { (lo * 0.8, hi * 1.25) } else { (0.01, 10.0) };
+        type Metric = fn(&TradeRow) -> f64;
+        let metrics: [(&str, Metric); 2] = [
+            ("max surge-front error vs Martin & Moyce (%)", |r| 100.0 * r.front_error()),
+            ("mean density error (%)", |r| 100.0 * r.mean_density_error),
+        ];
+        for (panel, (name, metric)) in panels.iter().zip(metrics) {
+            let top = rows.iter().map(metric).filter(|v| v.is_finite()).fold(1.0f64, f64::max) * 1.1;
+            let mut chart = ChartBuilder::on(panel)
+                .caption(name, ("sans-serif", 20))
+                .margin(12)
+                .x_label_area_size(40)
+                .y_label_area_size(50)
+                .build_cartesian_2d((lo..hi).log_scale(), 0.0..top)
+                .map_err(|e| e.to_string())?;
+            chart
+                .configure_mesh()
+                .x_desc("wall seconds to T = 3 (log)")
+                .y_desc(name.split(" (").next().unwrap_or(name))
+                .label_style(("sans-serif", 14))
+                .draw()
+                .map_err(|e| e.to_string())?;
+            for (solver, color) in [(SolverKind::Wcsph, RED), (SolverKind::Pbf, BLUE)] {
+                let pts: Vec<(f64, f64)> =
+                    rows.iter().filter(|r| r.config.solver == solver).map(|r| (cost(r), metric(r).min(top))).collect();
+                let label = if solver == SolverKind::Wcsph { "WCSPH" } else { "PBF" };
+                chart
+                    .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))
+                    .map_err(|e| e.to_string())?
+                    .label(label)
+                    .legend(move |(x, y)| Circle::new((x, y), 4, color.filled()));
+            }
+            let mut front: Vec<(f64, f64)> =
+                rows.iter().filter(|r| r.pareto).map(|r| (cost(r), metric(r).min(top))).collect();
+            front.sort_by(|a, b| a.0.total_cmp(&b.0));
+            chart
+                .draw_series(front.iter().map(|&p| Circle::new(p, 8, BLACK.stroke_width(2))))
+                .map_err(|e| e.to_string())?
+                .label("Pareto front")
+                .legend(|(x, y)| Circle::new((x, y), 6, BLACK.stroke_width(2)));
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 14))
+                .draw()
+                .map_err(|e| e.to_string())?;
+        }
+        root.present().map_err(|e| e.to_string())?;
+    }
+    image::save_buffer(path, &buf, w, h, image::ColorType::Rgb8).map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(cost: f64, front: f64, density: f64, escaped: usize) -> TradeRow {
+        TradeRow {
+            config: default_configs(&[300])[0],
+            wall_seconds: cost,
+            front_errors: [front, -front / 2.0, 0.0, 0.0],
+            mean_density_error: density,
+            max_density_error: density,
+            escaped,
+            substeps: 1,
+            pareto: false,
+        }
+    }
+
+    #[test]
+    fn pareto_keeps_exactly_the_undominated_clean_runs() {
+        let mut rows = vec![
+            row(1.0, 0.10, 0.05, 0), // cheapest
+            row(2.0, 0.05, 0.01, 0), // better on both errors
+            row(3.0, 0.06, 0.02, 0), // dominated by the second
+            row(0.5, 0.01, 0.01, 3), // best everywhere but it leaked
+            row(2.0, 0.05, 0.01, 0), // a tie with the second: neither dominates
+        ];
+        mark_pareto(&mut rows);
+        let marks: Vec<bool> = rows.iter().map(|r| r.pareto).collect();
+        assert_eq!(marks, [true, true, false, false, true]);
+        assert_eq!(rows[0].front_error(), 0.10);
+    }
+
+    #[test]
+    fn a_small_run_scores_every_time_and_stays_clean() {
+        let config =
+            TradeConfig { solver: SolverKind::Pbf, particles: 300, k_gas: 5.7e5, iterations: 2, max_dt: 1.0 / 120.0 };
+        let r = run(&config).unwrap();
+        assert!(r.front_errors.iter().all(|e| e.is_finite() && e.abs() < 1.0), "{:?}", r.front_errors);
+        assert!(r.mean_density_error.is_finite() && r.escaped == 0 && r.substeps > 0);
+    }
+}
