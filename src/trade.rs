@@ -157,17 +157,15 @@ pub fn run(config: &TradeConfig) -> Result<TradeRow, String> {
 }
 
 /// Marks the runs no other run dominates: at most as costly, with at most the front error and
-/// at most the mean density error, and better in one of them.
+/// at most the mean density error, and better in one of them. A run that lost particles is
+/// neither on the front nor allowed to push others off it.
 pub fn mark_pareto(rows: &mut [TradeRow]) {
     let key = |r: &TradeRow| (r.wall_seconds, r.front_error(), r.mean_density_error);
-    let keys: Vec<_> = rows.iter().map(key).collect();
-    for (i, row) in rows.iter_mut().enumerate() {
-        let (c, f, d) = keys[i];
+    let clean: Vec<_> = rows.iter().filter(|r| r.escaped == 0).map(key).collect();
+    for row in rows.iter_mut() {
+        let (c, f, d) = key(row);
         row.pareto = row.escaped == 0
-            && !keys
-                .iter()
-                .enumerate()
-                .any(|(j, &(c2, f2, d2))| j != i && c2 <= c && f2 <= f && d2 <= d && (c2 < c || f2 < f || d2 < d));
+            && !clean.iter().any(|&(c2, f2, d2)| c2 <= c && f2 <= f && d2 <= d && (c2 < c || f2 < f || d2 < d));
     }
 }
 
