@@ -15,6 +15,7 @@ pub mod kernels;
 pub mod maze;
 pub mod particles;
 pub mod pbf;
+pub mod quadtree;
 pub mod reference;
 pub mod scene;
 pub mod sources;
