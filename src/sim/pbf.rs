@@ -45,7 +45,8 @@ pub struct PbfParams {
     pub error_bound: f32,
 }
 
-/// Largest total correction per substep over all iterations, in h.
+/// Largest total correction per substep over all iterations, in h, at a full `max_dt` step
+/// (scaled down with shorter steps).
 pub const TOTAL_CORRECTION: f32 = 0.5;
 
 /// Most times the governor halves one substep.
@@ -96,6 +97,8 @@ struct Consts {
     /// s_corr's scale: k over a full lattice's Σ|∇C|², so k compares with λ = −C/Σ|∇C|² as a
     /// density error does (k = 0.1 acts like a 10 % compression at r = Δq).
     scorr: f32,
+    /// The longest substep (s), sanitised.
+    max_dt: f32,
 }
 
 impl Consts {
@@ -123,6 +126,7 @@ impl Consts {
             epsilon: pbf.relaxation.max(1e-6) * full.max(1e-12),
             inv_wq: if wq > 0.0 { 1.0 / wq } else { 0.0 },
             scorr: pbf.scorr_k.max(0.0) / full.max(1e-12),
+            max_dt: stable_substep(params, pbf, 0.0),
         }
     }
 }
@@ -434,7 +438,9 @@ fn corrections(
     // position, so no number of iterations turns into unbounded speed: Jacobi moves each pair
     // by both λs, overshoots below ρ₀ where the one-sided constraint cannot pull back, and
     // without the cap 8 iterations gave 15 m/s in the dam break's first 0.3 s, 100 gave 214.
-    let total = TOTAL_CORRECTION * c.kernels.h;
+    // The cap shrinks with the step, so the speed corrections can add is the same at any step:
+    // a governor halving must not turn the same correction into twice the speed.
+    let total = TOTAL_CORRECTION * c.kernels.h * (dt / c.max_dt).min(1.0);
     for ((x, d), (x0, v)) in pos.iter_mut().zip(acc.iter()).zip(prev.iter().zip(vel.iter())) {
         let predicted = *x0 + *v * dt;
         *x = predicted + (*x + *d - predicted).clamp_length_max(total);
@@ -555,6 +561,21 @@ mod tests {
         scene.solver.kind = SolverKind::Pbf;
         scene.solver.iterations = iterations;
         Simulation::from_scene(&scene)
+    }
+
+    #[test]
+    fn a_tank_at_rest_stays_calm_at_high_resolution() {
+        // Before the correction cap scaled with the step, governor halvings turned corrections
+        // into speed: this tank reached 8 m/s at 6000 particles, 27 m/s at 24000.
+        let mut scene = Scene::load("hydrostatic").unwrap();
+        scene.set_particle_count(6000).unwrap();
+        scene.solver.kind = SolverKind::Pbf;
+        let mut sim = Simulation::from_scene(&scene);
+        for _ in 0..60 {
+            sim.step(1.0 / 60.0);
+        }
+        let fastest = sim.store.vel.iter().map(|v| v.length()).fold(0.0, f32::max);
+        assert!(fastest < 2.5, "fastest particle {fastest} m/s in a tank at rest");
     }
 
     #[test]
