@@ -68,6 +68,8 @@ pub struct FluidConfig {
     pub vorticity: f32,
     /// PBF longest substep (s, 1e-5..=0.1). Default: `1/120`.
     pub max_dt: f32,
+    /// PBF: most h the fastest particle moves per substep (0.1..=4). Default: `1.0`.
+    pub cfl: f32,
     /// Particle spacing dx (m); sets h and the particle mass. Default: `0.025`.
     pub spacing: f32,
     /// Support radius over spacing, h/dx (1). Default: `2.0`.
@@ -112,6 +114,7 @@ impl FluidConfig {
             xsph: s.xsph,
             vorticity: s.vorticity,
             max_dt: s.max_dt,
+            cfl: s.cfl,
             spacing,
             smoothing_ratio: s.smoothing_ratio,
             rest_density: s.rest_density,
@@ -142,6 +145,7 @@ impl FluidConfig {
             xsph: fit(self.xsph, 0.0, 1.0, d.xsph),
             vorticity: fit(self.vorticity, 0.0, 10.0, d.vorticity),
             max_dt: fit(self.max_dt, 1e-5, 0.1, d.max_dt),
+            cfl: fit(self.cfl, 0.1, 4.0, d.cfl),
             spacing: fit(self.spacing, 1e-3, 1.0, d.spacing),
             smoothing_ratio: fit(self.smoothing_ratio, 1.0, 5.0, d.smoothing_ratio),
             rest_density: fit(self.rest_density, 1.0, 1e5, d.rest_density),
@@ -167,6 +171,7 @@ impl FluidConfig {
             xsph: self.xsph,
             vorticity: self.vorticity,
             max_dt: self.max_dt,
+            cfl: self.cfl,
             smoothing_ratio: self.smoothing_ratio,
             rest_density: self.rest_density,
             k_gas: self.k_gas,

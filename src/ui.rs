@@ -462,6 +462,7 @@ fn fluid_section(ui: &mut egui::Ui, fluid: &mut FluidConfig, maze: &mut MazeConf
                     .logarithmic(true)
                     .text("PBF longest substep (s)"),
             );
+            ui.add(egui::Slider::new(&mut fluid.cfl, 0.1..=4.0).text("PBF CFL (h per substep)"));
         }
         ui.horizontal(|ui| {
             for preset in FLUID_PRESETS {

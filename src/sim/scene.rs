@@ -102,6 +102,8 @@ pub struct SolverSettings {
     pub vorticity: f32,
     /// PBF: longest substep (s, 1e-5..=0.1). Default 1/120.
     pub max_dt: f32,
+    /// PBF: the fastest particle moves at most this many h per substep (0.1..=4). Default 1.
+    pub cfl: f32,
     /// Support radius over particle spacing, h/dx (1). Default 2.0.
     pub smoothing_ratio: f32,
     /// Rest density ρ₀ (kg/m³). Default 1000.
@@ -134,6 +136,7 @@ impl Default for SolverSettings {
             xsph: pbf.xsph,
             vorticity: pbf.vorticity,
             max_dt: pbf.max_dt,
+            cfl: pbf.cfl,
             smoothing_ratio: 2.0,
             rest_density: 1000.0,
             k_gas: 5.7e5,
@@ -181,6 +184,7 @@ impl SolverSettings {
             ("xsph", self.xsph, 0.0, 1.0),
             ("vorticity", self.vorticity, 0.0, 10.0),
             ("max_dt", self.max_dt, 1e-5, 0.1),
+            ("cfl", self.cfl, 0.1, 4.0),
         ] {
             if !(lo..=hi).contains(&v) {
                 return err(format!("solver.{name} must be within {lo}..={hi}, got {v}"));
@@ -203,6 +207,7 @@ impl SolverSettings {
             xsph: self.xsph,
             vorticity: self.vorticity,
             max_dt: self.max_dt,
+            cfl: self.cfl,
             ..PbfParams::default()
         }
     }
@@ -307,11 +312,13 @@ impl Preset {
                 s.kind = SolverKind::Pbf;
                 s.iterations = 2;
                 s.max_dt = 1.0 / 120.0;
+                s.cfl = pbf.cfl;
             }
             Self::Balanced => {
                 s.kind = SolverKind::Pbf;
                 s.iterations = pbf.iterations;
                 s.max_dt = 1.0 / 240.0;
+                s.cfl = pbf.cfl;
             }
             Self::Accurate => {
                 s.kind = SolverKind::Wcsph;
