@@ -7,38 +7,16 @@ mod common;
 use bevy::prelude::*;
 use common::*;
 use mazeflow::fluid::{FluidConfig, FluidCounters, Particles, Solver};
-use mazeflow::headless::{FRAME, create_app};
+use mazeflow::headless::FRAME;
 use mazeflow::maze::MazeConfig;
-use mazeflow::scene::{SceneSources, load_scene};
-use mazeflow::sim::maze::{Maze, pour_scene};
+use mazeflow::scene::SceneSources;
 use mazeflow::sim::tools::{self, Stir};
 use mazeflow::ui::{reset_water, step_once};
-
-fn pour_app() -> App {
-    let mut app = create_app();
-    let scene = pour_scene(&Maze::generate(&MazeConfig::default().settings()), 1500);
-    load_scene(app.world_mut(), &scene);
-    app
-}
-
-/// Live particles must equal emitted − drained − erased, exactly.
-fn assert_counted(app: &App, what: &str) {
-    let live = app.world().resource::<Particles>().len() as u64;
-    let s = app.world().resource::<SceneSources>();
-    assert_eq!(
-        live,
-        s.emitted - s.drained - s.erased,
-        "{what}: live {live}, {} − {} − {}",
-        s.emitted,
-        s.drained,
-        s.erased
-    );
-}
 
 #[test]
 fn wild_panel_values_are_clamped_for_both_solvers() {
     for solver in [Solver::Wcsph, Solver::Pbf] {
-        let mut app = pour_app();
+        let mut app = pour_app(MazeConfig::default(), 1500);
         run_for(&mut app, 1.0);
         let wild = [
             FluidConfig { viscosity: f32::NAN, k_gas: f32::INFINITY, gravity: Vec2::NAN, ..default() },
@@ -65,7 +43,7 @@ fn wild_panel_values_are_clamped_for_both_solvers() {
 
 #[test]
 fn pointer_tools_keep_every_particle_counted() {
-    let mut app = pour_app();
+    let mut app = pour_app(MazeConfig::default(), 1500);
     run_for(&mut app, 1.5);
     let centre = {
         let p = &app.world().resource::<Particles>().pos;
@@ -88,7 +66,7 @@ fn pointer_tools_keep_every_particle_counted() {
 
 #[test]
 fn reset_and_single_step() {
-    let mut app = pour_app();
+    let mut app = pour_app(MazeConfig::default(), 1500);
     run_for(&mut app, 0.5);
     reset_water(app.world_mut());
     assert_eq!(app.world().resource::<Particles>().len(), 0);

@@ -6,27 +6,8 @@ mod common;
 use bevy::prelude::*;
 use common::*;
 use mazeflow::fluid::{FluidCounters, Particles};
-use mazeflow::headless::create_app;
 use mazeflow::maze::{MazeConfig, RegenerateMaze};
-use mazeflow::scene::{SceneSources, load_scene};
-use mazeflow::sim::maze::{Maze, pour_scene};
-
-/// The pour scene through the maze `config` describes, keeping `particles` live.
-fn pour_app(config: MazeConfig, particles: usize) -> App {
-    let config = MazeConfig { particles, ..config };
-    let mut app = create_app();
-    let scene = pour_scene(&Maze::generate(&config.settings()), particles);
-    load_scene(app.world_mut(), &scene);
-    app.insert_resource(config);
-    app
-}
-
-/// Live particles must equal emitted minus drained, exactly.
-fn assert_counted(app: &App, what: &str) {
-    let live = app.world().resource::<Particles>().len() as u64;
-    let s = app.world().resource::<SceneSources>();
-    assert_eq!(live, s.emitted - s.drained, "{what}: live {live}, emitted {}, drained {}", s.emitted, s.drained);
-}
+use mazeflow::scene::SceneSources;
 
 #[test]
 fn water_poured_into_the_default_maze_drains_at_the_exit() {

@@ -218,17 +218,20 @@ mod tests {
 
     #[test]
     fn threaded_and_single_runs_are_identical() {
-        let mut scene = Scene::load("dam-break").unwrap();
-        scene.set_particle_count(3000).unwrap();
-        let mut a = Simulation::from_scene(&scene);
-        let mut b = a.clone();
-        a.threads = Threads::Single;
-        b.threads = Threads::Rayon;
-        for _ in 0..5 {
-            a.step(1.0 / 120.0);
-            b.step(1.0 / 120.0);
+        for kind in [SolverKind::Wcsph, SolverKind::Pbf] {
+            let mut scene = Scene::load("dam-break").unwrap();
+            scene.set_particle_count(3000).unwrap();
+            scene.solver.kind = kind;
+            let mut a = Simulation::from_scene(&scene);
+            let mut b = a.clone();
+            a.threads = Threads::Single;
+            b.threads = Threads::Rayon;
+            for _ in 0..10 {
+                a.step(1.0 / 60.0);
+                b.step(1.0 / 60.0);
+            }
+            assert_eq!(a.store, b.store, "{kind:?}");
         }
-        assert_eq!(a.store, b.store);
     }
 
     #[test]

@@ -551,17 +551,8 @@ pub const MIN_DT_FRACTION: f32 = 64.0;
 
 #[cfg(test)]
 mod tests {
-    use super::*;
     use crate::sim::Simulation;
     use crate::sim::scene::{Scene, SolverKind};
-
-    fn dam(n: usize, iterations: u32) -> Simulation {
-        let mut scene = Scene::load("dam-break").unwrap();
-        scene.set_particle_count(n).unwrap();
-        scene.solver.kind = SolverKind::Pbf;
-        scene.solver.iterations = iterations;
-        Simulation::from_scene(&scene)
-    }
 
     #[test]
     fn a_tank_at_rest_stays_calm_at_high_resolution() {
@@ -579,21 +570,12 @@ mod tests {
     }
 
     #[test]
-    fn threaded_and_single_runs_are_identical() {
-        let mut a = dam(2000, 4);
-        let mut b = a.clone();
-        a.threads = Threads::Single;
-        b.threads = Threads::Rayon;
-        for _ in 0..10 {
-            a.step(1.0 / 60.0);
-            b.step(1.0 / 60.0);
-        }
-        assert_eq!(a.store, b.store);
-    }
-
-    #[test]
     fn densities_stay_positive_and_finite_without_iterations() {
-        let mut sim = dam(300, 0);
+        let mut scene = Scene::load("dam-break").unwrap();
+        scene.set_particle_count(300).unwrap();
+        scene.solver.kind = SolverKind::Pbf;
+        scene.solver.iterations = 0;
+        let mut sim = Simulation::from_scene(&scene);
         for frame in 0..30 {
             sim.step(1.0 / 60.0);
             let s = &sim.store;

@@ -2,9 +2,11 @@
 #![allow(dead_code)]
 
 use bevy::prelude::*;
-use mazeflow::fluid::FluidCounters;
+use mazeflow::fluid::{FluidCounters, Particles};
 use mazeflow::headless::{Summary, create_app, summarize};
-use mazeflow::scene::load_scene;
+use mazeflow::maze::MazeConfig;
+use mazeflow::scene::{SceneSources, load_scene};
+use mazeflow::sim::maze::{Maze, pour_scene};
 use mazeflow::sim::scene::Scene;
 
 /// A headless App with `scene` loaded, optionally at about `particles` particles.
@@ -41,4 +43,28 @@ pub fn assert_healthy(s: &Summary, what: &str) {
     assert_eq!(s.stats.nonfinite, 0, "{what}: non-finite particles");
     assert_eq!(s.stats.escaped, 0, "{what}: escaped particles");
     assert!(s.stats.kinetic_energy.is_finite(), "{what}: kinetic energy {}", s.stats.kinetic_energy);
+}
+
+/// The pour scene through the maze `config` describes, keeping `particles` live.
+pub fn pour_app(config: MazeConfig, particles: usize) -> App {
+    let config = MazeConfig { particles, ..config };
+    let mut app = create_app();
+    let scene = pour_scene(&Maze::generate(&config.settings()), particles);
+    load_scene(app.world_mut(), &scene);
+    app.insert_resource(config);
+    app
+}
+
+/// Live particles must equal emitted − drained − erased, exactly.
+pub fn assert_counted(app: &App, what: &str) {
+    let live = app.world().resource::<Particles>().len() as u64;
+    let s = app.world().resource::<SceneSources>();
+    assert_eq!(
+        live,
+        s.emitted - s.drained - s.erased,
+        "{what}: live {live}, emitted {}, drained {}, erased {}",
+        s.emitted,
+        s.drained,
+        s.erased
+    );
 }
