@@ -143,7 +143,6 @@ struct ParticleView {
     field_entity: Entity,
     dots_entity: Entity,
     surface_entity: Entity,
-    bytes: Vec<u8>,
 }
 
 /// The uniform of [`ParticleMaterial`].
@@ -334,8 +333,7 @@ fn setup(
         ChildOf(camera),
     ));
     let capacity = INITIAL_CAPACITY;
-    let bytes = vec![0u8; capacity * 16];
-    let buffer = buffers.add(ShaderBuffer::new(&bytes, RenderAssetUsages::default()));
+    let buffer = buffers.add(ShaderBuffer::new(&vec![0u8; capacity * 16], RenderAssetUsages::default()));
     let mesh = meshes.add(quad_mesh(capacity));
     let particle_material =
         |field: bool| ParticleMaterial { params: ParticleParams::default(), particles: buffer.clone(), field };
@@ -383,7 +381,6 @@ fn setup(
         field_entity,
         dots_entity,
         surface_entity,
-        bytes,
     });
 }
 
@@ -487,22 +484,23 @@ fn upload_particles(
     }
     let rest = config.rest_density.max(1e-3);
     let pressure_scale = (rest * config.gravity.length() * domain.0.height()).max(1.0);
-    view.bytes.clear();
-    view.bytes.reserve(view.capacity * 16);
-    for i in 0..view.capacity {
-        let v = if i < n {
-            let speed = particles.vel[i].length();
-            let s = debug_scalar(*mode, speed, particles.density[i], particles.pressure[i], rest, pressure_scale);
-            [particles.pos[i].x, particles.pos[i].y, speed, s]
-        } else {
-            [PARKED, PARKED, 0.0, 0.0]
-        };
-        for x in v {
-            view.bytes.extend_from_slice(&x.to_le_bytes());
-        }
-    }
+    // Written straight into the asset's bytes, reusing their allocation frame after frame.
     if let Some(mut b) = buffers.get_mut(&view.buffer) {
-        b.data = Some(view.bytes.clone());
+        let bytes = b.data.get_or_insert_default();
+        bytes.clear();
+        bytes.reserve(view.capacity * 16);
+        for i in 0..view.capacity {
+            let v = if i < n {
+                let speed = particles.vel[i].length();
+                let s = debug_scalar(*mode, speed, particles.density[i], particles.pressure[i], rest, pressure_scale);
+                [particles.pos[i].x, particles.pos[i].y, speed, s]
+            } else {
+                [PARKED, PARKED, 0.0, 0.0]
+            };
+            for x in v {
+                bytes.extend_from_slice(&x.to_le_bytes());
+            }
+        }
     }
     let spacing = config.spacing.max(1e-4);
     let radius = look.radius.clamp(1.0, 4.0) * spacing;

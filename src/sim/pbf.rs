@@ -45,6 +45,18 @@ pub struct PbfParams {
     pub error_bound: f32,
 }
 
+impl PbfParams {
+    /// `max_dt` (s), or the default's when it is not a positive number.
+    fn max_dt_or_default(&self) -> f32 {
+        if self.max_dt.is_finite() && self.max_dt > 0.0 { self.max_dt } else { Self::default().max_dt }
+    }
+
+    /// `cfl`, or the default's when it is not a positive number.
+    fn cfl_or_default(&self) -> f32 {
+        if self.cfl.is_finite() && self.cfl > 0.0 { self.cfl } else { Self::default().cfl }
+    }
+}
+
 /// Largest total correction per substep over all iterations, in h, at a full `max_dt` step
 /// (scaled down with shorter steps).
 pub const TOTAL_CORRECTION: f32 = 0.5;
@@ -126,7 +138,7 @@ impl Consts {
             epsilon: pbf.relaxation.max(1e-6) * full.max(1e-12),
             inv_wq: if wq > 0.0 { 1.0 / wq } else { 0.0 },
             scorr: pbf.scorr_k.max(0.0) / full.max(1e-12),
-            max_dt: stable_substep(params, pbf, 0.0),
+            max_dt: pbf.max_dt_or_default(),
         }
     }
 }
@@ -220,7 +232,7 @@ pub fn solve(
     // hands halved-off time back as the next substep, so without a floor, halving every
     // substep would cover the frame like Zeno, never ending.
     let min_dt = stable_substep(params, pbf, f32::MAX) / (1u32 << MAX_HALVINGS) as f32;
-    let cfl = if pbf.cfl.is_finite() && pbf.cfl > 0.0 { pbf.cfl } else { PbfParams::default().cfl };
+    let cfl = pbf.cfl_or_default();
     scratch.vel0.clone_from(&store.vel);
     let mut dt = dt;
     let mut halvings = 0;
@@ -242,8 +254,7 @@ pub fn solve(
             // go back to the longer step.
             dt *= 2.0;
             halvings -= 1;
-            store.pos.copy_from_slice(&store.prev);
-            store.vel.copy_from_slice(&scratch.vel0);
+            roll_back(store, scratch);
             report = solve_once(threads, params, pbf, &c, hash, walls, store, scratch, dt);
         }
         if futile || !can_halve || report.max_error <= pbf.error_bound {
@@ -252,12 +263,17 @@ pub fn solve(
             return report;
         }
         // Roll back to the start of the substep and try half of it.
-        store.pos.copy_from_slice(&store.prev);
-        store.vel.copy_from_slice(&scratch.vel0);
+        roll_back(store, scratch);
         last_error = Some(report.max_error);
         dt *= 0.5;
         halvings += 1;
     }
+}
+
+/// Restores the positions and velocities the substep started from.
+fn roll_back(store: &mut ParticleStore, scratch: &PbfScratch) {
+    store.pos.copy_from_slice(&store.prev);
+    store.vel.copy_from_slice(&scratch.vel0);
 }
 
 /// One prediction and constraint solve over `dt`.
@@ -539,8 +555,7 @@ pub fn update_velocities(
 /// rounding of resting positions reads as speed, which shortened the step further, and a tank
 /// of water spiralled down to steps of 1e-14 s (then 0/0) without it.
 pub fn stable_substep(params: &SphParams, pbf: &PbfParams, max_speed: f32) -> f32 {
-    let max_dt = if pbf.max_dt.is_finite() && pbf.max_dt > 0.0 { pbf.max_dt } else { PbfParams::default().max_dt };
-    let cfl = if pbf.cfl.is_finite() && pbf.cfl > 0.0 { pbf.cfl } else { PbfParams::default().cfl };
+    let (max_dt, cfl) = (pbf.max_dt_or_default(), pbf.cfl_or_default());
     let dt = if max_speed.is_finite() && max_speed > 0.0 { max_dt.min(cfl * params.h / max_speed) } else { max_dt };
     dt.max(max_dt / MIN_DT_FRACTION)
 }
