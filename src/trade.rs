@@ -118,10 +118,14 @@ pub fn run(config: &TradeConfig) -> Result<TradeRow, String> {
     let (mut t, mut prev) = (0.0f64, (0.0f64, front(&sim)));
     let (mut err_sum, mut frames, mut max_err) = (0.0f64, 0u32, 0.0f64);
     let mut substeps = 0u64;
-    let start = Instant::now();
+    // Only the stepping is timed: the scoring below is the sweep's, not the solver's, cost.
+    let mut wall_seconds = 0.0;
+    let mut stats = FluidStats::default();
     while t < end - 1e-9 {
         let step = (1.0 / 60.0f64).min(end - t);
+        let started = Instant::now();
         substeps += u64::from(sim.step(step as f32));
+        wall_seconds += started.elapsed().as_secs_f64();
         t += step;
         let now = (t, front(&sim));
         for (k, tt) in FRONT_TIMES.iter().enumerate() {
@@ -132,13 +136,11 @@ pub fn run(config: &TradeConfig) -> Result<TradeRow, String> {
             }
         }
         prev = now;
-        let stats = FluidStats::measure(&sim.store, &sim.walls, &sim.params);
+        stats = FluidStats::measure(&sim.store, &sim.walls, &sim.params);
         err_sum += f64::from(stats.mean_density_error);
         max_err = max_err.max(f64::from(stats.max_density_error));
         frames += 1;
     }
-    let wall_seconds = start.elapsed().as_secs_f64();
-    let stats = FluidStats::measure(&sim.store, &sim.walls, &sim.params);
     let mut front_errors = [0.0; 4];
     for (k, tt) in FRONT_TIMES.iter().enumerate() {
         let z = fronts[k].ok_or("the run ended before T = 3")?;
