@@ -6,7 +6,7 @@ use bevy::prelude::*;
 use common::*;
 use mazeflow::fluid::{FluidConfig, FluidCounters, FluidSubstep, FluidSystems, Particles, Wall};
 use mazeflow::sim::reference::martin_moyce;
-use mazeflow::sim::scene::SolverKind;
+use mazeflow::sim::scene::{Preset, SolverKind};
 
 #[derive(Resource, Default)]
 struct StageLog(Vec<FluidSystems>);
@@ -114,9 +114,66 @@ fn pressure_at(app: &App, y: f32) -> (f32, f32) {
 
 #[test]
 fn hydrostatic_tank_settles_to_rho_g_d() {
-    let mut app = app_with("hydrostatic", Some(1500), |_| {});
+    let tank = settle_tank(SolverKind::Wcsph, None);
+    tank.assert_pressure();
+    // The depth is the fill's: what settling and packing took off the top is under 12 %.
+    assert!(tank.expected > 0.88 * 1000.0 * 9.81 * 0.5, "{}", tank.expected);
+    assert!(tank.density_error < 0.03, "mean density error {}", tank.density_error);
+    // At rest: the RMS speed, from the kinetic energy, is a few mm/s.
+    assert!(tank.v_rms < 0.03, "settled: RMS speed {} m/s", tank.v_rms);
+}
+
+/// PBF has no equation of state: its pressure is Λ, the λs of a substep's iterations, which at
+/// rest must balance gravity whether or not the iterations converged.
+#[test]
+fn pbf_hydrostatic_tank_reads_rho_g_d() {
+    let tank = settle_tank(SolverKind::Pbf, None);
+    tank.assert_pressure();
+    // Four Jacobi iterations at 1/120 s do not hold a 1 m column: it settles 8 % compressed
+    // and keeps sloshing at about 0.35 m/s RMS (measured). Bounds that catch a solve that
+    // runs away, not a claim of rest.
+    assert!(tank.density_error < 0.10, "mean density error {}", tank.density_error);
+    assert!(tank.v_rms < 0.5, "RMS speed {} m/s", tank.v_rms);
+}
+
+#[test]
+fn pbf_balanced_preset_holds_the_tank_within_3_percent() {
+    let tank = settle_tank(SolverKind::Pbf, Some(Preset::Balanced));
+    tank.assert_pressure();
+    assert!(tank.density_error < 0.03, "mean density error {}", tank.density_error);
+    assert!(tank.v_rms < 0.5, "RMS speed {} m/s", tank.v_rms);
+}
+
+/// What a settled tank measured.
+struct Tank {
+    /// Mean pressure of a band at mid-depth (Pa).
+    measured: f32,
+    /// ρ₀ g d there, from the weight of the fluid above (Pa).
+    expected: f32,
+    /// Mean compression (1).
+    density_error: f32,
+    /// RMS speed from the kinetic energy (m/s).
+    v_rms: f64,
+}
+
+impl Tank {
+    /// Mid-depth pressure within 10 % of ρ₀ g d.
+    fn assert_pressure(&self) {
+        let (measured, expected) = (self.measured, self.expected);
+        assert!((measured - expected).abs() <= 0.10 * expected, "{measured} Pa vs ρ₀ g d = {expected} Pa");
+    }
+}
+
+/// The 1 m tank of 1500 particles settled for two seconds, then measured over half a second so
+/// what is left of the settling waves cancels out; nothing may escape or turn non-finite.
+fn settle_tank(kind: SolverKind, preset: Option<Preset>) -> Tank {
+    let mut app = app_with("hydrostatic", Some(1500), |s| {
+        s.solver.kind = kind;
+        if let Some(p) = preset {
+            p.apply(&mut s.solver);
+        }
+    });
     run_for(&mut app, 2.0);
-    // Average over half a second so what is left of the settling waves cancels out.
     let top = |app: &App| app.world().resource::<Particles>().pos.iter().map(|p| p.y).fold(0.0, f32::max);
     let mid = top(&app) / 2.0;
     let (mut measured, mut expected) = (0.0, 0.0);
@@ -128,15 +185,13 @@ fn hydrostatic_tank_settles_to_rho_g_d() {
     }
     let s = summary(&app);
     assert_healthy(&s, "hydrostatic");
-    assert!(s.stats.mean_density_error < 0.03, "mean density error {}", s.stats.mean_density_error);
-    println!("mid-depth ({mid:.3} m) pressure {measured:.0} Pa vs ρ₀ g d = {expected:.0} Pa; {s:?}");
-    assert!((measured - expected).abs() <= 0.10 * expected, "{measured} vs {expected}");
-    // The depth is the fill's: what settling and packing took off the top is under 12 %.
-    assert!(expected > 0.88 * 1000.0 * 9.81 * 0.5, "{expected}");
-    // At rest: the RMS speed, from the kinetic energy, is a few mm/s.
     let mass = app.world().resource::<mazeflow::fluid::FluidRuntime>().params.mass;
     let v_rms = (2.0 * s.stats.kinetic_energy / (f64::from(mass) * s.stats.particles as f64)).sqrt();
-    assert!(v_rms < 0.03, "settled: RMS speed {v_rms} m/s");
+    println!(
+        "{kind:?} {preset:?}: mid-depth ({mid:.3} m) {measured:.0} Pa vs ρ₀ g d = {expected:.0} Pa, RMS speed {v_rms:.3} m/s, {:?}",
+        s.stats
+    );
+    Tank { measured, expected, density_error: s.stats.mean_density_error, v_rms }
 }
 
 #[test]

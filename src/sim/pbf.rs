@@ -8,8 +8,15 @@
 //! the density of the kernel share they hide, and that share's gradient pushes back through the
 //! particle's own λ. Swept collision afterwards is still the guarantee nothing crosses a wall.
 //!
+//! The λs summed over a substep's iterations, Λ, are kept as a pressure in pascals, so the
+//! pressure view and the hydrostatic check read PBF as they read WCSPH. They are not used to
+//! warm-start the next substep: Λ holds the correction of leftover compression as well as the
+//! balance of gravity, and carried over it fed back like an integrator winding up (a tank at
+//! rest splashed to 5 m/s; a quarter or half of it made the dam break's front faster).
+//!
 //! Slot use in [`ParticleStore`]: `prev` holds x, `pos` x*, `acc` the correction scratch,
-//! `density` ρ, `pressure` λ, `inv_density` 1/ρ and `pressure_term` the vorticity ω.
+//! `density` ρ, `pressure` λ during the solve and p after it, `inv_density` 1/ρ and
+//! `pressure_term` the vorticity ω.
 
 use super::grid::SpatialHash;
 use super::kernels::{COINCIDENT_FRACTION, Kernels};
@@ -111,6 +118,10 @@ struct Consts {
     scorr: f32,
     /// The longest substep (s), sanitised.
     max_dt: f32,
+    /// How much of a linear field's gradient the lattice sum Σ_j (f_i + f_j)(m/ρ₀)∇W_ij
+    /// recovers (1; 1 in the continuum): converts Λ to pressure so that a tank at rest reads
+    /// ρ₀ g d.
+    moment: f32,
 }
 
 impl Consts {
@@ -121,13 +132,15 @@ impl Consts {
         let dx = volume.sqrt();
         let mut full = 0.0;
         let reach = (params.h / dx).ceil() as i32;
-        let mut own = Vec2::ZERO;
+        let (mut own, mut moment) = (Vec2::ZERO, 0.0);
         for a in -reach..=reach {
             for b in -reach..=reach {
                 let r = Vec2::new(a as f32, b as f32) * dx;
                 let g = kernels.spiky_grad(r, r.length()) * volume;
                 full += g.length_squared();
                 own += g;
+                // Isotropic lattice: ½ the trace of −Σ r ⊗ g.
+                moment -= 0.5 * r.dot(g);
             }
         }
         full += own.length_squared();
@@ -139,6 +152,7 @@ impl Consts {
             inv_wq: if wq > 0.0 { 1.0 / wq } else { 0.0 },
             scorr: pbf.scorr_k.max(0.0) / full.max(1e-12),
             max_dt: pbf.max_dt_or_default(),
+            moment: if moment > 1e-6 { moment } else { 1.0 },
         }
     }
 }
@@ -158,6 +172,8 @@ pub struct PbfScratch {
     boundary: Vec<BoundaryTerms>,
     /// Velocities before the prediction, for the governor to roll back to.
     vel0: Vec<Vec2>,
+    /// Per particle: Λ, the λ accumulated over this substep's iterations (≤ 0).
+    total: Vec<f32>,
     /// The cell sort of the predicted positions (the store stays in the substep's order).
     grid: SpatialHash,
 }
@@ -306,9 +322,21 @@ fn solve_once(
         scratch.boundary.fill(BoundaryTerms::default());
     }
     let mut report = lambdas(threads, params, c, scratch, store);
+    scratch.total.clear();
+    scratch.total.resize(store.len(), 0.0);
     for iteration in 0..pbf.iterations {
+        for (total, &lambda) in scratch.total.iter_mut().zip(&store.pressure) {
+            *total += lambda;
+        }
         corrections(threads, pbf, c, scratch, store, iteration == 0, dt);
         report = lambdas(threads, params, c, scratch, store);
+    }
+    // Λ as a pressure: at rest the corrections cancel gravity's g Δt² a substep, M̄ ∇Λ = −g Δt²,
+    // and ∇p = −ρ₀ g, so p = −ρ₀ M̄ Λ / Δt². That holds whether or not the iterations converge:
+    // a steady compression needs no correction of its own.
+    let to_pressure = if dt > 0.0 { -params.rest_density * c.moment / (dt * dt) } else { 0.0 };
+    for (p, &total) in store.pressure.iter_mut().zip(&scratch.total) {
+        *p = total * to_pressure;
     }
     report
 }
@@ -369,8 +397,8 @@ fn lambdas(
         for n in 0..ch.density.len() {
             let i = ch.first + n;
             let xi = pos[i];
-            let (mut sum, mut own, mut grad2) = (0.0, Vec2::ZERO, 0.0);
             let pairs = start[i] as usize..start[i + 1] as usize;
+            let (mut sum, mut own, mut grad2) = (0.0, Vec2::ZERO, 0.0);
             for (p, &j) in pairs.clone().zip(&list[pairs]) {
                 let j = j as usize;
                 let r = xi - pos[j];
@@ -566,8 +594,25 @@ pub const MIN_DT_FRACTION: f32 = 64.0;
 
 #[cfg(test)]
 mod tests {
+    use super::{Consts, PbfParams};
     use crate::sim::Simulation;
     use crate::sim::scene::{Scene, SolverKind};
+
+    #[test]
+    fn the_lattice_recovers_most_of_a_gradient_at_any_smoothing_ratio() {
+        // The continuum recovers all of it (M̄ = 1); the lattice sum falls short, by a margin
+        // that shrinks as the kernel covers more neighbours. Λ → p divides by it.
+        let mut solver = Scene::load("hydrostatic").unwrap().solver;
+        let mut last = 0.0;
+        for ratio in [1.5, 2.0, 3.0, 4.0] {
+            solver.smoothing_ratio = ratio;
+            let params = solver.sph_params(0.02, glam::Vec2::new(0.0, -9.81));
+            let m = Consts::new(&params, &PbfParams::default()).moment;
+            assert!((0.6..=1.05).contains(&m), "ratio {ratio}: M̄ = {m}");
+            assert!(m >= last - 0.02, "ratio {ratio}: M̄ = {m} after {last}");
+            last = m;
+        }
+    }
 
     #[test]
     fn a_tank_at_rest_stays_calm_at_high_resolution() {
