@@ -6,7 +6,9 @@
 //!    half-resolution `Rg16Float` image: red is the density field, green the same weighted by
 //!    speed (foam). All particles are one mesh entity whose quads read their positions from a
 //!    storage buffer rewritten each frame, so there is one draw call however many particles;
-//! 2. the main camera thresholds that field in a full-screen composite under the wall sprites.
+//! 2. the main camera thresholds that field in a composite under the wall sprites, drawn only
+//!    in the window tiles some particle's splat reaches: under software Vulkan every composite
+//!    fragment costs a texture sample, and most of a maze holds no water.
 //!
 //! The debug view draws the same quads as dots coloured by speed, density or pressure instead.
 
@@ -143,6 +145,9 @@ struct ParticleView {
     field_entity: Entity,
     dots_entity: Entity,
     surface_entity: Entity,
+    /// The composite's tile mesh and the tiles it covers (row-major from the top left).
+    surface_mesh: Handle<Mesh>,
+    covered: Vec<bool>,
 }
 
 /// The uniform of [`ParticleMaterial`].
@@ -266,7 +271,18 @@ impl Plugin for RenderPlugin {
         .init_resource::<WaterLook>()
         .init_resource::<ViewInset>()
         .add_systems(Startup, setup)
-        .add_systems(Update, (fit_camera, resize_field, draw_walls, upload_particles, apply_view).chain());
+        .add_systems(
+            Update,
+            (
+                fit_camera,
+                resize_field,
+                draw_walls,
+                upload_particles,
+                cover_water.run_if(resource_equals(ViewMode::Water)),
+                apply_view,
+            )
+                .chain(),
+        );
     }
 }
 
@@ -361,10 +377,11 @@ fn setup(
         ))
         .id();
     let water_material = water_materials.add(WaterMaterial { params: water_params(&look), field: field.clone() });
+    let surface_mesh = meshes.add(tile_mesh(&[], UVec2::ONE));
     let surface_entity = commands
         .spawn((
             Name::new("water surface"),
-            Mesh2d(meshes.add(Rectangle::new(2.0, 2.0))),
+            Mesh2d(surface_mesh.clone()),
             MeshMaterial2d(water_material.clone()),
             NoFrustumCulling,
             Transform::from_xyz(0.0, 0.0, 0.5),
@@ -381,6 +398,8 @@ fn setup(
         field_entity,
         dots_entity,
         surface_entity,
+        surface_mesh,
+        covered: Vec::new(),
     });
 }
 
@@ -503,7 +522,7 @@ fn upload_particles(
         }
     }
     let spacing = config.spacing.max(1e-4);
-    let radius = look.radius.clamp(1.0, 4.0) * spacing;
+    let radius = splat_radius(&look, &config);
     let field = ParticleParams {
         radius,
         // The poly6 profile integrates to πR²/4, so this weight makes a full lattice read 1.
@@ -527,6 +546,96 @@ fn upload_particles(
     }
 }
 
+/// The field splat's radius (m).
+fn splat_radius(look: &WaterLook, config: &FluidConfig) -> f32 {
+    look.radius.clamp(1.0, 4.0) * config.spacing.max(1e-4)
+}
+
+/// Window tile edge (logical px) of the composite's coverage.
+const TILE_PX: f32 = 32.0;
+
+/// Which tiles of a `tiles` grid over the view (`view`, in metres) a disc of `radius` around any
+/// of `points` reaches, row-major from the top left as texture coordinates run.
+fn covered_tiles(points: &[Vec2], radius: f32, view: Rect, tiles: UVec2) -> Vec<bool> {
+    let (nx, ny) = (tiles.x.max(1) as usize, tiles.y.max(1) as usize);
+    let mut covered = vec![false; nx * ny];
+    let size = view.size().max(Vec2::splat(1e-6));
+    // Tile coordinates of a point, as floats: x from the left edge, y down from the top.
+    let to_tile = |p: Vec2| Vec2::new((p.x - view.min.x) / size.x * nx as f32, (view.max.y - p.y) / size.y * ny as f32);
+    let (wide, tall) = (nx as f32, ny as f32);
+    for &p in points {
+        // The disc's box from its top-left corner `a` to its bottom-right `b`.
+        let (a, b) = (to_tile(p + Vec2::new(-radius, radius)), to_tile(p + Vec2::new(radius, -radius)));
+        // NaN fails every test, so a non-finite particle marks nothing.
+        if !(b.x >= 0.0 && b.y >= 0.0 && a.x < wide && a.y < tall) {
+            continue;
+        }
+        // `as usize` floors the non-negative values.
+        let (x0, x1) = (a.x.max(0.0) as usize, (b.x as usize).min(nx - 1));
+        let (y0, y1) = (a.y.max(0.0) as usize, (b.y as usize).min(ny - 1));
+        for y in y0..=y1 {
+            covered[y * nx + x0..=y * nx + x1].fill(true);
+        }
+    }
+    covered
+}
+
+/// One clip-space quad per covered tile, with the field's texture coordinates; a single empty
+/// quad when none is, so the mesh is never without vertices.
+fn tile_mesh(covered: &[bool], tiles: UVec2) -> Mesh {
+    let nx = tiles.x.max(1) as usize;
+    let (mut positions, mut uvs, mut indices) = (Vec::new(), Vec::new(), Vec::new());
+    let step = Vec2::ONE / tiles.max(UVec2::ONE).as_vec2();
+    for (k, _) in covered.iter().enumerate().filter(|(_, c)| **c) {
+        let uv0 = Vec2::new((k % nx) as f32, (k / nx) as f32) * step;
+        let base = positions.len() as u32;
+        for corner in [Vec2::ZERO, Vec2::X, Vec2::ONE, Vec2::Y] {
+            let uv = uv0 + corner * step;
+            positions.push([uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, 0.0]);
+            uvs.push([uv.x, uv.y]);
+        }
+        indices.extend([base, base + 1, base + 2, base, base + 2, base + 3]);
+    }
+    if positions.is_empty() {
+        positions = vec![[0.0; 3]; 3];
+        uvs = vec![[0.0; 2]; 3];
+        indices = vec![0, 1, 2];
+    }
+    Mesh::new(PrimitiveTopology::TriangleList, RenderAssetUsages::default())
+        .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, positions)
+        .with_inserted_attribute(Mesh::ATTRIBUTE_UV_0, uvs)
+        .with_inserted_indices(Indices::U32(indices))
+}
+
+/// Rebuilds the composite's tiles where the splats reach, padded by two field texels for the
+/// texture filter (in the water view only).
+fn cover_water(
+    particles: Res<Particles>,
+    config: Res<FluidConfig>,
+    look: Res<WaterLook>,
+    window: Single<&Window, With<PrimaryWindow>>,
+    camera: Single<(&Transform, &Projection), With<MainCamera>>,
+    mut view: ResMut<ParticleView>,
+    mut meshes: ResMut<Assets<Mesh>>,
+) {
+    let (transform, projection) = *camera;
+    let Projection::Orthographic(ortho) = projection else { return };
+    let ScalingMode::Fixed { width, height } = ortho.scaling_mode else { return };
+    let win = Vec2::new(window.width(), window.height()).max(Vec2::ONE);
+    let tiles = (win / TILE_PX).ceil().as_uvec2().max(UVec2::ONE);
+    let size = Vec2::new(width, height);
+    let rect = Rect::from_center_size(transform.translation.truncate(), size);
+    let pad = 2.0 / FIELD_SCALE * size.x / win.x;
+    let radius = splat_radius(&look, &config) + pad;
+    let covered = covered_tiles(&particles.pos, radius, rect, tiles);
+    if covered != view.covered {
+        if let Some(mut mesh) = meshes.get_mut(&view.surface_mesh) {
+            *mesh = tile_mesh(&covered, tiles);
+        }
+        view.covered = covered;
+    }
+}
+
 /// Shows the water or the dots, and runs the field pass only when the water is shown.
 fn apply_view(
     mode: Res<ViewMode>,
@@ -545,4 +654,68 @@ fn apply_view(
         }
     }
     field_camera.is_active = water;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The tile `(x, y)` of a `tiles` grid over `view`, in metres.
+    fn tile_rect(view: Rect, tiles: UVec2, x: u32, y: u32) -> Rect {
+        let step = view.size() / tiles.as_vec2();
+        let min = Vec2::new(view.min.x + x as f32 * step.x, view.max.y - (y + 1) as f32 * step.y);
+        Rect::from_corners(min, min + step)
+    }
+
+    #[test]
+    fn tiles_cover_exactly_the_boxes_of_the_splats() {
+        let view = Rect::new(-1.0, -0.5, 3.0, 2.5);
+        let tiles = UVec2::new(13, 9);
+        // A spread of points, some on and beyond the edges.
+        let points: Vec<Vec2> =
+            (0..60).map(|k| Vec2::new(-1.3 + 0.079 * k as f32, -0.7 + 0.057 * ((k * 7) % 60) as f32)).collect();
+        let radius = 0.11;
+        let covered = covered_tiles(&points, radius, view, tiles);
+        for y in 0..tiles.y {
+            for x in 0..tiles.x {
+                let t = tile_rect(view, tiles, x, y);
+                // Boxes that only touch a tile's edge may go either way (rounding); none do here.
+                let reached = points.iter().any(|p| {
+                    let b = Rect::from_center_half_size(*p, Vec2::splat(radius));
+                    b.min.x < t.max.x && b.max.x > t.min.x && b.min.y < t.max.y && b.max.y > t.min.y
+                });
+                assert_eq!(covered[(y * tiles.x + x) as usize], reached, "tile ({x}, {y})");
+            }
+        }
+        assert!(covered.iter().any(|c| *c) && !covered.iter().all(|c| *c));
+    }
+
+    #[test]
+    fn points_outside_the_view_or_not_finite_cover_nothing() {
+        let view = Rect::new(0.0, 0.0, 1.0, 1.0);
+        let points = [Vec2::new(-5.0, 0.5), Vec2::new(0.5, 9.0), Vec2::NAN, Vec2::new(f32::INFINITY, 0.5)];
+        assert!(covered_tiles(&points, 0.1, view, UVec2::new(4, 4)).iter().all(|c| !c));
+        // A zero-sized grid is one tile; a zero-sized view holds nothing. Neither panics.
+        assert_eq!(covered_tiles(&[Vec2::splat(0.5)], 0.1, view, UVec2::ZERO), [true]);
+        assert_eq!(covered_tiles(&[Vec2::splat(0.5)], 0.1, Rect::new(0.0, 0.0, 0.0, 0.0), UVec2::ZERO), [false]);
+    }
+
+    #[test]
+    fn the_tile_mesh_maps_tiles_to_clip_space_and_the_field() {
+        let covered = [false, true, false, false, false, true];
+        let mesh = tile_mesh(&covered, UVec2::new(3, 2));
+        let Some(bevy::mesh::VertexAttributeValues::Float32x2(uvs)) = mesh.attribute(Mesh::ATTRIBUTE_UV_0) else {
+            panic!("uvs")
+        };
+        assert_eq!(uvs.len(), 8);
+        // Tile 1 is the top row's middle: u from 1/3 to 2/3, v from 0 to 1/2.
+        assert_eq!(uvs[0], [1.0 / 3.0, 0.0]);
+        assert_eq!(uvs[2], [2.0 / 3.0, 0.5]);
+        let Some(bevy::mesh::VertexAttributeValues::Float32x3(pos)) = mesh.attribute(Mesh::ATTRIBUTE_POSITION) else {
+            panic!("positions")
+        };
+        // The top of clip space is +1.
+        assert_eq!(pos[0], [2.0 / 3.0 - 1.0, 1.0, 0.0]);
+        assert_eq!(tile_mesh(&[false; 4], UVec2::new(2, 2)).count_vertices(), 3);
+    }
 }
