@@ -115,9 +115,9 @@ fn pressure_at(app: &App, y: f32) -> (f32, f32) {
 #[test]
 fn hydrostatic_tank_settles_to_rho_g_d() {
     let tank = settle_tank(SolverKind::Wcsph, None);
-    tank.assert_pressure();
+    tank.assert_pressure(0.10);
     // The depth is the fill's: what settling and packing took off the top is under 12 %.
-    assert!(tank.expected > 0.88 * 1000.0 * 9.81 * 0.5, "{}", tank.expected);
+    assert!(tank.expected[1] > 0.88 * 1000.0 * 9.81 * 0.5, "{}", tank.expected[1]);
     assert!(tank.density_error < 0.03, "mean density error {}", tank.density_error);
     // At rest: the RMS speed, from the kinetic energy, is a few mm/s.
     assert!(tank.v_rms < 0.03, "settled: RMS speed {} m/s", tank.v_rms);
@@ -128,10 +128,11 @@ fn hydrostatic_tank_settles_to_rho_g_d() {
 #[test]
 fn pbf_hydrostatic_tank_reads_rho_g_d() {
     let tank = settle_tank(SolverKind::Pbf, None);
-    tank.assert_pressure();
-    // Four Jacobi iterations at 1/120 s do not hold a 1 m column: it settles 8 % compressed
-    // and keeps sloshing at about 0.35 m/s RMS (measured). Bounds that catch a solve that
-    // runs away, not a claim of rest.
+    // Four Jacobi iterations at 1/120 s do not hold a 1 m column: it settles 8 % compressed,
+    // keeps sloshing at about 0.35 m/s RMS, and reads 18 % low a quarter of the way up, 9 % at
+    // half and 3 % at three quarters (measured). Bounds that catch a solve that runs away or
+    // a gross error in the Λ-to-pressure factor, not a claim of rest.
+    tank.assert_pressure(0.25);
     assert!(tank.density_error < 0.10, "mean density error {}", tank.density_error);
     assert!(tank.v_rms < 0.5, "RMS speed {} m/s", tank.v_rms);
 }
@@ -139,17 +140,20 @@ fn pbf_hydrostatic_tank_reads_rho_g_d() {
 #[test]
 fn pbf_balanced_preset_holds_the_tank_within_3_percent() {
     let tank = settle_tank(SolverKind::Pbf, Some(Preset::Balanced));
-    tank.assert_pressure();
+    tank.assert_pressure(0.10);
     assert!(tank.density_error < 0.03, "mean density error {}", tank.density_error);
     assert!(tank.v_rms < 0.5, "RMS speed {} m/s", tank.v_rms);
 }
 
+/// The heights, as fractions of the surface's, the pressure profile is read at.
+const PROFILE: [f32; 3] = [0.25, 0.5, 0.75];
+
 /// What a settled tank measured.
 struct Tank {
-    /// Mean pressure of a band at mid-depth (Pa).
-    measured: f32,
+    /// Mean pressure of a band at each [`PROFILE`] height (Pa).
+    measured: [f32; 3],
     /// ρ₀ g d there, from the weight of the fluid above (Pa).
-    expected: f32,
+    expected: [f32; 3],
     /// Mean compression (1).
     density_error: f32,
     /// RMS speed from the kinetic energy (m/s).
@@ -157,15 +161,17 @@ struct Tank {
 }
 
 impl Tank {
-    /// Mid-depth pressure within 10 % of ρ₀ g d.
-    fn assert_pressure(&self) {
-        let (measured, expected) = (self.measured, self.expected);
-        assert!((measured - expected).abs() <= 0.10 * expected, "{measured} Pa vs ρ₀ g d = {expected} Pa");
+    /// The pressure profile within `tolerance` (1) of ρ₀ g d at every height.
+    fn assert_pressure(&self, tolerance: f32) {
+        for ((m, e), h) in self.measured.iter().zip(self.expected).zip(PROFILE) {
+            assert!((m - e).abs() <= tolerance * e, "at {h} of the height: {m} Pa vs ρ₀ g d = {e} Pa");
+        }
     }
 }
 
 /// The 1 m tank of 1500 particles settled for two seconds, then measured over half a second so
-/// what is left of the settling waves cancels out; nothing may escape or turn non-finite.
+/// what is left of the settling waves cancels out; nothing may escape or turn non-finite. The
+/// profile is read a quarter, half and three quarters of the way up to the surface.
 fn settle_tank(kind: SolverKind, preset: Option<Preset>) -> Tank {
     let mut app = app_with("hydrostatic", Some(1500), |s| {
         s.solver.kind = kind;
@@ -175,20 +181,22 @@ fn settle_tank(kind: SolverKind, preset: Option<Preset>) -> Tank {
     });
     run_for(&mut app, 2.0);
     let top = |app: &App| app.world().resource::<Particles>().pos.iter().map(|p| p.y).fold(0.0, f32::max);
-    let mid = top(&app) / 2.0;
-    let (mut measured, mut expected) = (0.0, 0.0);
+    let surface = top(&app);
+    let (mut measured, mut expected) = ([0.0; 3], [0.0; 3]);
     for _ in 0..30 {
         app.update();
-        let (m, e) = pressure_at(&app, mid);
-        measured += m / 30.0;
-        expected += e / 30.0;
+        for (k, h) in PROFILE.iter().enumerate() {
+            let (m, e) = pressure_at(&app, h * surface);
+            measured[k] += m / 30.0;
+            expected[k] += e / 30.0;
+        }
     }
     let s = summary(&app);
     assert_healthy(&s, "hydrostatic");
     let mass = app.world().resource::<mazeflow::fluid::FluidRuntime>().params.mass;
     let v_rms = (2.0 * s.stats.kinetic_energy / (f64::from(mass) * s.stats.particles as f64)).sqrt();
     println!(
-        "{kind:?} {preset:?}: mid-depth ({mid:.3} m) {measured:.0} Pa vs ρ₀ g d = {expected:.0} Pa, RMS speed {v_rms:.3} m/s, {:?}",
+        "{kind:?} {preset:?}: surface {surface:.3} m; at {PROFILE:?} of it {measured:.0?} Pa vs ρ₀ g d = {expected:.0?} Pa, RMS speed {v_rms:.3} m/s, {:?}",
         s.stats
     );
     Tank { measured, expected, density_error: s.stats.mean_density_error, v_rms }
