@@ -12,7 +12,7 @@
 //! pressure view and the hydrostatic check read PBF as they read WCSPH. They are not used to
 //! warm-start the next substep: Λ holds the correction of leftover compression as well as the
 //! balance of gravity, and carried over it fed back like an integrator winding up (a tank at
-//! rest splashed to 5 m/s; a quarter or half of it made the dam break's front faster).
+//! rest splashed to 5 m/s; a third or half of it made the dam break's front faster).
 //!
 //! Slot use in [`ParticleStore`]: `prev` holds x, `pos` x*, `acc` the correction scratch,
 //! `density` ρ, `pressure` λ during the solve and p after it, `inv_density` 1/ρ and
@@ -397,8 +397,8 @@ fn lambdas(
         for n in 0..ch.density.len() {
             let i = ch.first + n;
             let xi = pos[i];
-            let pairs = start[i] as usize..start[i + 1] as usize;
             let (mut sum, mut own, mut grad2) = (0.0, Vec2::ZERO, 0.0);
+            let pairs = start[i] as usize..start[i + 1] as usize;
             for (p, &j) in pairs.clone().zip(&list[pairs]) {
                 let j = j as usize;
                 let r = xi - pos[j];
