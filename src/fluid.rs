@@ -440,11 +440,15 @@ fn run_substeps(world: &mut World) {
     };
     world.resource_mut::<FluidClock>().begin(step, min, max);
     let started = std::time::Instant::now();
-    let mut work = 0u64;
-    while world.resource::<FluidClock>().wants_more() {
-        world.run_schedule(FluidSubstep);
-        work += world.resource::<Particles>().len() as u64;
-    }
+    let threads = world.resource::<FluidRuntime>().threads;
+    let work = threads.run(|| {
+        let mut work = 0u64;
+        while world.resource::<FluidClock>().wants_more() {
+            world.run_schedule(FluidSubstep);
+            work += world.resource::<Particles>().len() as u64;
+        }
+        work
+    });
     let clock = world.resource::<FluidClock>().0;
     let mut counters = world.resource_mut::<FluidCounters>();
     counters.sim_time += f64::from(clock.step - clock.remaining);

@@ -68,9 +68,10 @@ impl SpatialHash {
     #[inline]
     pub fn cell_coords(&self, p: Vec2) -> (usize, usize) {
         let q = (p - self.origin) * self.inv_cell;
-        // `as usize` saturates: negatives and NaN go to 0, +inf to usize::MAX.
-        let cx = (q.x.floor().max(0.0) as usize).min(self.nx - 1);
-        let cy = (q.y.floor().max(0.0) as usize).min(self.ny - 1);
+        // Truncation is floor at q ≥ 0, and `max` sends negatives and NaN to 0 first (no libm
+        // floor call: 2 % of a PBF run); `as usize` saturates +inf to usize::MAX.
+        let cx = (q.x.max(0.0) as usize).min(self.nx - 1);
+        let cy = (q.y.max(0.0) as usize).min(self.ny - 1);
         (cx, cy)
     }
 

@@ -53,6 +53,18 @@ impl Kernels {
         self.poly6 * d * d * d
     }
 
+    /// The poly6 kernel's constant 4/(πh⁸): W = poly6_factor · (h² − r²)³.
+    #[inline]
+    pub fn poly6_factor(&self) -> f32 {
+        self.poly6
+    }
+
+    /// The spiky gradient's constant −30/(πh⁵): ∇W = r/r · spiky_grad_factor · (h − r)².
+    #[inline]
+    pub fn spiky_grad_factor(&self) -> f32 {
+        self.spiky_grad
+    }
+
     /// The poly6 gradient's constant −24/(πh⁸): ∇W = r · poly6_grad_factor · (h² − r²)².
     #[inline]
     pub fn poly6_grad_factor(&self) -> f32 {

@@ -205,9 +205,11 @@ impl Simulation {
     /// Advances `step` seconds in as many substeps as the bound needs; returns how many.
     pub fn step(&mut self, step: f32) -> u32 {
         self.clock.begin(step, self.substep_limits.0, self.substep_limits.1);
-        while self.clock.wants_more() {
-            self.substep();
-        }
+        self.threads.run(|| {
+            while self.clock.wants_more() {
+                self.substep();
+            }
+        });
         self.clock.taken
     }
 }

@@ -79,18 +79,20 @@ impl ParticleStore {
     /// attributes are recomputed every substep and are left as scratch.
     pub fn reorder(&mut self, order: &[u32]) {
         debug_assert_eq!(order.len(), self.len());
-        for (dst, &src) in self.prev.iter_mut().zip(order) {
-            *dst = self.pos[src as usize];
-        }
-        std::mem::swap(&mut self.pos, &mut self.prev);
-        for (dst, &src) in self.acc.iter_mut().zip(order) {
-            *dst = self.vel[src as usize];
-        }
-        std::mem::swap(&mut self.vel, &mut self.acc);
+        permute(&mut self.pos, &mut self.prev, order);
+        permute(&mut self.vel, &mut self.acc, order);
     }
 
     /// Bytes the store holds per particle (by element size, not spare capacity).
     pub const BYTES_PER_PARTICLE: usize = 4 * std::mem::size_of::<Vec2>() + 4 * std::mem::size_of::<f32>();
+}
+
+/// Puts `v` in slot order, slot k taking `v[order[k]]`, through `tmp` (left holding the old
+/// order's values).
+pub(crate) fn permute(v: &mut Vec<Vec2>, tmp: &mut Vec<Vec2>, order: &[u32]) {
+    tmp.clear();
+    tmp.extend(order.iter().map(|&o| v[o as usize]));
+    std::mem::swap(v, tmp);
 }
 
 // The memory budget: no more than 64 bytes per particle, store and neighbour grid together

@@ -119,7 +119,7 @@ impl WallSet {
 
     fn cell_of(&self, p: Vec2) -> (usize, usize) {
         let q = (p - self.origin) * self.inv_cell;
-        ((q.x.floor().max(0.0) as usize).min(self.nx - 1), (q.y.floor().max(0.0) as usize).min(self.ny - 1))
+        ((q.x.max(0.0) as usize).min(self.nx - 1), (q.y.max(0.0) as usize).min(self.ny - 1))
     }
 
     /// Inclusive cell range (x0, x1, y0, y1) a rectangle touches, clamped to the grid.

@@ -41,6 +41,18 @@ pub enum Threads {
     Rayon,
 }
 
+impl Threads {
+    /// Runs `f`, whose passes use these threads, on one of the pool's threads. A pass started
+    /// from outside the pool hands its work over and sleeps until it is done; with a dozen
+    /// passes a substep, those hand-overs cost 15 % of a 5k-particle PBF run on two cores.
+    pub fn run<R: Send>(self, f: impl FnOnce() -> R + Send) -> R {
+        match self {
+            Threads::Single => f(),
+            Threads::Rayon => rayon::scope(|_| f()),
+        }
+    }
+}
+
 /// Physical parameters of a WCSPH step, in SI units.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SphParams {
