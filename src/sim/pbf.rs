@@ -32,15 +32,6 @@ use glam::{BVec4A, Vec2, Vec4};
 use rayon::prelude::*;
 use std::ops::Range;
 
-/// Lane masks: `LANES[n]` has the first n of four lanes set.
-const LANES: [BVec4A; 5] = [
-    BVec4A::new(false, false, false, false),
-    BVec4A::new(true, false, false, false),
-    BVec4A::new(true, true, false, false),
-    BVec4A::new(true, true, true, false),
-    BVec4A::new(true, true, true, true),
-];
-
 /// The PBF settings of a substep.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PbfParams {
@@ -193,6 +184,93 @@ struct PairBlock {
     gy: Vec<f32>,
     /// Per pair: W_ij (poly6) from the last density pass; 0 for padding.
     w: Vec<f32>,
+    /// Per particle: the walls' terms at the predicted position.
+    boundary: Vec<BoundaryTerms>,
+    /// The search's copy of the last cell's candidates.
+    candidates: Candidates,
+}
+
+/// The particles of one cell's 3×3 neighbourhood, copied out once for every particle of the
+/// cell (sorted by cell, they come in runs) as whole lanes of x and y: the search then reads
+/// plain vectors instead of gathering four positions per lane group.
+#[derive(Clone, Debug, Default)]
+struct Candidates {
+    /// The cell the copy is of.
+    cell: Option<(usize, usize)>,
+    /// Slots, increasing (the grid's rows come in order), padded to whole lanes (the
+    /// padding's x is infinite, so never within h).
+    slot: Vec<u32>,
+    /// Candidates without the padding.
+    real: usize,
+    /// x of each candidate (m).
+    x: Vec<f32>,
+    /// y of each candidate (m).
+    y: Vec<f32>,
+}
+
+/// For each 4-lane mask, its set lanes in order (then zeros): packs a lane group's hits with
+/// no branch on which lanes hit, which the search mispredicted once a group.
+const PACK: [[u8; 4]; 16] = {
+    let mut table = [[0u8; 4]; 16];
+    let mut mask = 0;
+    while mask < 16 {
+        let (mut lane, mut k) = (0, 0);
+        while lane < 4 {
+            if mask & (1 << lane) != 0 {
+                table[mask][k] = lane as u8;
+                k += 1;
+            }
+            lane += 1;
+        }
+        mask += 1;
+    }
+    table
+};
+
+impl Candidates {
+    /// Copies out the neighbourhood of the cell holding `xi`, unless it is the one held.
+    fn fill(&mut self, grid: &SpatialHash, xi: Vec2, pos: &[Vec2]) {
+        let cell = grid.cell_coords(xi);
+        if self.cell == Some(cell) {
+            return;
+        }
+        self.cell = Some(cell);
+        self.slot.clear();
+        self.x.clear();
+        self.y.clear();
+        for range in grid.neighbor_ranges(xi) {
+            for s in range {
+                self.slot.push(s as u32);
+                self.x.push(pos[s].x);
+                self.y.push(pos[s].y);
+            }
+        }
+        self.real = self.slot.len();
+        let lanes = self.real.next_multiple_of(4);
+        self.slot.resize(lanes, 0);
+        self.x.resize(lanes, f32::INFINITY);
+        self.y.resize(lanes, 0.0);
+    }
+
+    /// Appends to `list` the candidates within `h2` of slot `i` at `xi`, `i` itself left out.
+    fn scan(&self, xi: Vec2, i: usize, h2: f32, list: &mut Vec<u32>) {
+        let (px, py, h2) = (Vec4::splat(xi.x), Vec4::splat(xi.y), Vec4::splat(h2));
+        // Where `i` itself sits, to leave it out (usize::MAX: not a candidate).
+        let own = self.slot[..self.real].binary_search(&(i as u32)).unwrap_or(usize::MAX);
+        list.reserve(self.slot.len());
+        for g in (0..self.slot.len()).step_by(4) {
+            let dx = px - Vec4::from_slice(&self.x[g..g + 4]);
+            let dy = py - Vec4::from_slice(&self.y[g..g + 4]);
+            let mut inside = (dx * dx + dy * dy).cmplt(h2).bitmask() as usize;
+            if own & !3 == g {
+                inside &= !(1 << (own & 3));
+            }
+            let k = PACK[inside].map(|l| self.slot[g + l as usize]);
+            let len = list.len();
+            list.extend_from_slice(&k);
+            list.truncate(len + inside.count_ones() as usize);
+        }
+    }
 }
 
 impl PairBlock {
@@ -241,8 +319,6 @@ pub struct PbfScratch {
     blocks: Vec<PairBlock>,
     /// Particles the blocks were built for.
     particles: usize,
-    /// Per particle: the walls' terms at the predicted position.
-    boundary: Vec<BoundaryTerms>,
     /// Velocities before the prediction, for the governor to roll back to.
     vel0: Vec<Vec2>,
     /// Per particle: Λ, the λ accumulated over this substep's iterations (≤ 0).
@@ -430,24 +506,10 @@ fn solve_once(
     // does: corrections are capped at a fraction of h, so the sets barely change over the
     // iterations, and both were most of the cost when recomputed every pass.
     scratch.sort_predicted(hash, store);
-    scratch.boundary.resize(store.len(), BoundaryTerms::default());
-    if let Some(w) = walls {
-        let pos = &store.pos[..];
-        map_chunks(threads, &mut scratch.boundary[..], |first, out| {
-            for (n, b) in out.iter_mut().enumerate() {
-                *b = w.boundary_terms(pos[first + n], &c.kernels);
-            }
-        });
-    } else {
-        scratch.boundary.fill(BoundaryTerms::default());
-    }
-    let mut report = search(threads, params, c, scratch, store);
+    let mut report = search(threads, params, c, walls, scratch, store);
     scratch.total.clear();
     scratch.total.resize(store.len(), 0.0);
     for iteration in 0..pbf.iterations {
-        for (total, &lambda) in scratch.total.iter_mut().zip(&store.pressure) {
-            *total += lambda;
-        }
         corrections(threads, pbf, c, scratch, store, iteration == 0, dt);
         report = lambdas(threads, params, c, scratch, store);
     }
@@ -487,10 +549,11 @@ fn search(
     threads: Threads,
     params: &SphParams,
     c: &Consts,
+    walls: Option<&WallSet>,
     scratch: &mut PbfScratch,
     store: &mut ParticleStore,
 ) -> PbfReport {
-    let PbfScratch { blocks, particles, boundary, grid, .. } = scratch;
+    let PbfScratch { blocks, particles, grid, .. } = scratch;
     *particles = store.len();
     blocks.resize_with(store.len().div_ceil(CHUNK), PairBlock::default);
     for b in blocks.iter_mut() {
@@ -500,25 +563,14 @@ fn search(
         b.w.clear();
         b.start.clear();
         b.start.push(0);
+        b.boundary.clear();
+        b.candidates.cell = None;
     }
-    let h2 = Vec4::splat(c.kernels.h2);
-    density_pass(threads, params, c, blocks, boundary, store, |blk, n, i, pos| {
+    density_pass(threads, params, c, blocks, store, |blk, n, i, pos| {
         let xi = pos[i];
-        for range in grid.neighbor_ranges(xi) {
-            for s in range.clone().step_by(4) {
-                let lanes = (range.end - s).min(4);
-                // Lanes past the run repeat its last slot and are masked out.
-                let (dx, dy) = offsets(xi, pos, std::array::from_fn(|l| s + l.min(lanes - 1)));
-                let mut inside = ((dx * dx + dy * dy).cmplt(h2) & LANES[lanes]).bitmask();
-                if (s..s + 4).contains(&i) {
-                    inside &= !(1 << (i - s));
-                }
-                while inside != 0 {
-                    blk.list.push((s + inside.trailing_zeros() as usize) as u32);
-                    inside &= inside - 1;
-                }
-            }
-        }
+        blk.boundary.push(walls.map_or_else(BoundaryTerms::default, |w| w.boundary_terms(xi, &c.kernels)));
+        blk.candidates.fill(grid, xi, pos);
+        blk.candidates.scan(xi, i, c.kernels.h2, &mut blk.list);
         // The kernel terms in a second, dense sweep: evaluated in the search, a third of the
         // lanes were outside h and each pair was three pushes.
         let pairs = blk.list.len().next_multiple_of(4);
@@ -540,8 +592,7 @@ fn lambdas(
     scratch: &mut PbfScratch,
     store: &mut ParticleStore,
 ) -> PbfReport {
-    let PbfScratch { blocks, boundary, .. } = scratch;
-    density_pass(threads, params, c, blocks, boundary, store, |blk, n, i, pos| blk.evaluate(c, n, i, pos))
+    density_pass(threads, params, c, &mut scratch.blocks, store, |blk, n, i, pos| blk.evaluate(c, n, i, pos))
 }
 
 /// Runs `pairs` (block, index in the block, slot, positions → the particle's sums) for every
@@ -552,7 +603,6 @@ fn density_pass(
     params: &SphParams,
     c: &Consts,
     blocks: &mut [PairBlock],
-    boundary: &[BoundaryTerms],
     store: &mut ParticleStore,
     pairs: impl Fn(&mut PairBlock, usize, usize, &[Vec2]) -> DensitySums + Sync,
 ) -> PbfReport {
@@ -563,7 +613,8 @@ fn density_pass(
         let (mut sum, mut max) = (0.0f64, 0.0f32);
         for n in 0..density.len() {
             let i = b * CHUNK + n;
-            let (rho, l, err) = pairs(blk, n, i, pos).constraint(params, c, &boundary[i]);
+            let sums = pairs(blk, n, i, pos);
+            let (rho, l, err) = sums.constraint(params, c, &blk.boundary[n]);
             density[n] = rho;
             lambda[n] = l;
             sum += f64::from(err);
@@ -595,7 +646,8 @@ fn density_pass(
     report
 }
 
-/// Position corrections from the λs (Jacobi: all computed, then all applied).
+/// Position corrections from the λs (Jacobi: all computed, then all applied), adding each λ
+/// to the substep's Λ on the way.
 ///
 /// s_corr is not a constraint but a fixed repulsion, so it is applied in the first iteration
 /// only: applied in every one, a hundred iterations pushed a hundred times and the dam break
@@ -604,7 +656,7 @@ fn corrections(
     threads: Threads,
     pbf: &PbfParams,
     c: &Consts,
-    scratch: &PbfScratch,
+    scratch: &mut PbfScratch,
     store: &mut ParticleStore,
     with_scorr: bool,
     dt: f32,
@@ -621,11 +673,14 @@ fn corrections(
     let total = TOTAL_CORRECTION * c.kernels.h * (dt / c.max_dt).min(1.0);
     // A correction reads only λs and the pair cache, never a position, so each particle moves
     // as soon as its correction is known and the Jacobi update stays all-at-once.
-    map_chunks(threads, &mut pos[..], |first, out| {
-        let blk = scratch.block(first);
-        for (n, x) in out.iter_mut().enumerate() {
+    let PbfScratch { blocks, total: lambda_sum, .. } = scratch;
+    let blocks = &blocks[..];
+    for_chunks2(threads, &mut pos[..], &mut lambda_sum[..], |first, out, lambda_sum| {
+        let blk = &blocks[first / CHUNK];
+        for (n, (x, sum)) in out.iter_mut().zip(lambda_sum.iter_mut()).enumerate() {
             let i = first + n;
             let li = lambda[i];
+            *sum += li;
             let (mut dx, mut dy) = (Vec4::ZERO, Vec4::ZERO);
             for p in blk.pairs(n).step_by(4) {
                 let js = blk.slots(p);
@@ -640,7 +695,7 @@ fn corrections(
             }
             let mut delta = Vec2::new(dx.element_sum(), dy.element_sum());
             // The wall's share of ∇C_i, through the particle's own λ (λ < 0: away).
-            delta -= scratch.boundary[i].push * li;
+            delta -= blk.boundary[n].push * li;
             let d = if delta.is_finite() { delta.clamp_length_max(cap) } else { Vec2::ZERO };
             let predicted = prev[i] + vel[i] * dt;
             *x = predicted + (*x + d - predicted).clamp_length_max(total);
@@ -726,7 +781,7 @@ pub fn update_velocities(
                     sum += (vel_ro[j] - vel_ro[i]) * (blk.w[p] * m * inv[j]);
                 }
                 // The walls' kernel share counts as fluid at rest: a no-slip drag.
-                sum -= vel_ro[i] * (s.boundary[i].share * wall_drag);
+                sum -= vel_ro[i] * (blk.boundary[n].share * wall_drag);
                 *v = vel_ro[i] + sum * c;
             }
         });
@@ -753,9 +808,62 @@ pub const MIN_DT_FRACTION: f32 = 64.0;
 
 #[cfg(test)]
 mod tests {
-    use super::{Consts, PbfParams};
+    use super::{CHUNK, Consts, PbfParams, PbfScratch, Threads, search};
     use crate::sim::Simulation;
+    use crate::sim::geom::Aabb;
+    use crate::sim::grid::SpatialHash;
+    use crate::sim::particles::ParticleStore;
     use crate::sim::scene::{Scene, SolverKind};
+    use glam::Vec2;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn the_search_finds_exactly_the_pairs_within_h_and_their_density() {
+        // A uniform cloud, a clump, coincident twins and a point outside the grid: the lane
+        // packing, the padding and leaving each particle out of its own list are checked
+        // against brute force, and the density against a plain sum.
+        let params = Scene::load("dam-break").unwrap().solver.sph_params(0.02, Vec2::new(0.0, -9.81));
+        let (h, h2) = (params.h, params.h * params.h);
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut store = ParticleStore::default();
+        for _ in 0..1500 {
+            store.push(Vec2::new(rng.random::<f32>(), rng.random::<f32>()), Vec2::ZERO);
+        }
+        for _ in 0..300 {
+            store.push(Vec2::new(0.5, 0.5) + Vec2::new(rng.random::<f32>(), rng.random::<f32>()) * h, Vec2::ZERO);
+        }
+        for p in [Vec2::new(0.25, 0.75), Vec2::new(0.25, 0.75), Vec2::new(-3.0, 0.5)] {
+            store.push(p, Vec2::ZERO);
+        }
+        let grid = SpatialHash::new(Aabb { min: Vec2::ZERO, max: Vec2::ONE }, h);
+        let c = Consts::new(&params, &PbfParams::default());
+        let mut scratch = PbfScratch { vel0: store.vel.clone(), ..Default::default() };
+        scratch.sort_predicted(&grid, &mut store);
+        search(Threads::Rayon, &params, &c, None, &mut scratch, &mut store);
+        let pos = &store.pos;
+        for i in 0..pos.len() {
+            let blk = &scratch.blocks[i / CHUNK];
+            let pairs = blk.pairs(i % CHUNK);
+            assert_eq!(pairs.len() % 4, 0, "particle {i}: pairs come in whole lanes");
+            let mut found = Vec::new();
+            for p in pairs {
+                let j = blk.list[p] as usize;
+                if j == i {
+                    assert_eq!((blk.w[p], blk.gx[p], blk.gy[p]), (0.0, 0.0, 0.0), "padding of {i} adds nothing");
+                } else {
+                    found.push(j);
+                }
+            }
+            found.sort_unstable();
+            let brute: Vec<usize> =
+                (0..pos.len()).filter(|&j| j != i && (pos[i] - pos[j]).length_squared() < h2).collect();
+            assert_eq!(found, brute, "particle {i} at {}", pos[i]);
+            let sum: f32 = brute.iter().map(|&j| c.kernels.poly6((pos[i] - pos[j]).length_squared())).sum();
+            let rho = params.mass * (c.kernels.poly6(0.0) + sum);
+            assert!((store.density[i] - rho).abs() <= 1e-4 * rho, "particle {i}: ρ {} against {rho}", store.density[i]);
+        }
+    }
 
     #[test]
     fn the_lattice_recovers_most_of_a_gradient_at_any_smoothing_ratio() {
