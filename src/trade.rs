@@ -4,6 +4,7 @@
 //! Pareto front. Results go to a CSV and a PNG plot.
 
 use crate::sim::Simulation;
+use crate::sim::pbf::PbfParams;
 use crate::sim::reference::martin_moyce;
 use crate::sim::scene::{Scene, SolverKind};
 use crate::sim::stats::FluidStats;
@@ -28,6 +29,8 @@ pub struct TradeConfig {
     pub iterations: u32,
     /// PBF longest substep (s); unused by WCSPH, whose step the stability bound sets.
     pub max_dt: f32,
+    /// PBF XSPH viscosity c (1); unused by WCSPH.
+    pub xsph: f32,
 }
 
 impl TradeConfig {
@@ -35,9 +38,13 @@ impl TradeConfig {
     pub fn label(&self) -> String {
         match self.solver {
             SolverKind::Wcsph => format!("wcsph n={} k={:.1e}", self.particles, self.k_gas),
-            SolverKind::Pbf => {
-                format!("pbf n={} it={} dt=1/{:.0}", self.particles, self.iterations, 1.0 / self.max_dt)
-            }
+            SolverKind::Pbf => format!(
+                "pbf n={} it={} dt=1/{:.0} xsph={}",
+                self.particles,
+                self.iterations,
+                1.0 / self.max_dt,
+                self.xsph
+            ),
         }
     }
 
@@ -49,6 +56,7 @@ impl TradeConfig {
         scene.solver.k_gas = self.k_gas;
         scene.solver.iterations = self.iterations;
         scene.solver.max_dt = self.max_dt;
+        scene.solver.xsph = self.xsph;
         scene.validate().map_err(|e| e.to_string())?;
         Ok(scene)
     }
@@ -83,22 +91,25 @@ impl TradeRow {
 }
 
 /// The default sweep: both solvers at 2k and 8k particles, WCSPH over stiffness, PBF over
-/// iterations × longest substep.
+/// iterations × longest substep × XSPH viscosity.
+///
+/// XSPH is an axis because it is PBF's only dissipation: held incompressible by many
+/// iterations, PBF's surge ran 10 % ahead of Martin & Moyce at the default c = 0.1, where
+/// WCSPH's viscosity slows it as the experiment's floor did.
 pub fn default_configs(particles: &[usize]) -> Vec<TradeConfig> {
     let mut out = Vec::new();
+    let xsph = PbfParams::default().xsph;
     for &n in particles {
         for k_gas in [5.7e4, 1.9e5, 5.7e5] {
-            out.push(TradeConfig {
-                solver: SolverKind::Wcsph,
-                particles: n,
-                k_gas,
-                iterations: 0,
-                max_dt: 1.0 / 120.0,
-            });
+            let max_dt = 1.0 / 120.0;
+            out.push(TradeConfig { solver: SolverKind::Wcsph, particles: n, k_gas, iterations: 0, max_dt, xsph });
         }
-        for iterations in [2, 4, 8] {
+        for iterations in [2, 4, 10] {
             for max_dt in [1.0 / 60.0, 1.0 / 120.0, 1.0 / 240.0] {
-                out.push(TradeConfig { solver: SolverKind::Pbf, particles: n, k_gas: 5.7e5, iterations, max_dt });
+                for xsph in [xsph, 0.8] {
+                    let k_gas = 5.7e5;
+                    out.push(TradeConfig { solver: SolverKind::Pbf, particles: n, k_gas, iterations, max_dt, xsph });
+                }
             }
         }
     }
@@ -158,16 +169,19 @@ pub fn run(config: &TradeConfig) -> Result<TradeRow, String> {
     })
 }
 
-/// Marks the runs no other run dominates: at most as costly, with at most the front error and
-/// at most the mean density error, and better in one of them. A run that lost particles is
-/// neither on the front nor allowed to push others off it.
+/// Marks the runs no other run at the same particle count dominates: at most as costly, with
+/// at most the front error and at most the mean density error, and better in one of them. (A
+/// 2k run is always cheaper than an 8k one; it is not a choice an 8k user has.) A run that lost
+/// particles is neither on the front nor allowed to push others off it.
 pub fn mark_pareto(rows: &mut [TradeRow]) {
-    let key = |r: &TradeRow| (r.wall_seconds, r.front_error(), r.mean_density_error);
+    let key = |r: &TradeRow| (r.config.particles, r.wall_seconds, r.front_error(), r.mean_density_error);
     let clean: Vec<_> = rows.iter().filter(|r| r.escaped == 0).map(key).collect();
     for row in rows.iter_mut() {
-        let (c, f, d) = key(row);
+        let (n, c, f, d) = key(row);
         row.pareto = row.escaped == 0
-            && !clean.iter().any(|&(c2, f2, d2)| c2 <= c && f2 <= f && d2 <= d && (c2 < c || f2 < f || d2 < d));
+            && !clean
+                .iter()
+                .any(|&(n2, c2, f2, d2)| n2 == n && c2 <= c && f2 <= f && d2 <= d && (c2 < c || f2 < f || d2 < d));
     }
 }
 
@@ -176,7 +190,7 @@ pub fn write_csv(rows: &[TradeRow], path: &Path) -> std::io::Result<()> {
     let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
     writeln!(
         out,
-        "solver,particles,k_gas,iterations,max_dt,wall_seconds,substeps,front_error_t1.2,front_error_t2.0,\
+        "solver,particles,k_gas,iterations,max_dt,xsph,wall_seconds,substeps,front_error_t1.2,front_error_t2.0,\
          front_error_t2.5,front_error_t3.0,max_front_error,mean_density_error,max_density_error,escaped,pareto"
     )?;
     for r in rows {
@@ -188,11 +202,12 @@ pub fn write_csv(rows: &[TradeRow], path: &Path) -> std::io::Result<()> {
         let e = r.front_errors;
         writeln!(
             out,
-            "{solver},{},{},{},{},{:.4},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.5},{:.4},{},{}",
+            "{solver},{},{},{},{},{},{:.4},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.5},{:.4},{},{}",
             c.particles,
             c.k_gas,
             c.iterations,
             c.max_dt,
+            c.xsph,
             r.wall_seconds,
             r.substeps,
             e[0],
@@ -277,6 +292,7 @@ pub fn plot_png(rows: &[TradeRow], path: &Path) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sim::scene::{Preset, SolverSettings};
 
     fn row(cost: f64, front: f64, density: f64, escaped: usize) -> TradeRow {
         TradeRow {
@@ -307,9 +323,32 @@ mod tests {
     }
 
     #[test]
+    fn a_cheaper_run_at_fewer_particles_does_not_dominate() {
+        let mut rows = vec![row(0.1, 0.01, 0.01, 0), row(1.0, 0.05, 0.05, 0), row(2.0, 0.06, 0.06, 0)];
+        rows[1].config.particles = 8000;
+        rows[2].config.particles = 8000;
+        mark_pareto(&mut rows);
+        let marks: Vec<bool> = rows.iter().map(|r| r.pareto).collect();
+        assert_eq!(marks, [true, true, false]);
+    }
+
+    #[test]
+    fn the_balanced_preset_holds_the_8k_dam_break_to_the_target() {
+        // Issue 5's target, its accuracy half (the time is the benchmark's): front within 5 %
+        // of Martin & Moyce at every scored T, mean density error at most 3 %, nothing lost.
+        let mut s = SolverSettings::default();
+        Preset::Balanced.apply(&mut s);
+        let (k_gas, iterations, max_dt, xsph) = (s.k_gas, s.iterations, s.max_dt, s.xsph);
+        let r = run(&TradeConfig { solver: s.kind, particles: 8000, k_gas, iterations, max_dt, xsph }).unwrap();
+        assert!(r.front_error() <= 0.05, "fronts {:?}", r.front_errors);
+        assert!(r.mean_density_error <= 0.03, "mean density error {}", r.mean_density_error);
+        assert_eq!(r.escaped, 0);
+    }
+
+    #[test]
     fn a_small_run_scores_every_time_and_stays_clean() {
-        let config =
-            TradeConfig { solver: SolverKind::Pbf, particles: 300, k_gas: 5.7e5, iterations: 2, max_dt: 1.0 / 120.0 };
+        let (k_gas, max_dt, xsph) = (5.7e5, 1.0 / 120.0, 0.1);
+        let config = TradeConfig { solver: SolverKind::Pbf, particles: 300, k_gas, iterations: 2, max_dt, xsph };
         let r = run(&config).unwrap();
         assert!(r.front_errors.iter().all(|e| e.is_finite() && e.abs() < 1.0), "{:?}", r.front_errors);
         assert!(r.mean_density_error.is_finite() && r.escaped == 0 && r.substeps > 0);
