@@ -1,5 +1,6 @@
-//! Fluid benchmarks: whole WCSPH substeps on the dam break at 2k, 8k and 32k particles, single-
-//! and multi-threaded, and one density pass driven by rayon against Bevy's compute task pool.
+//! Fluid benchmarks: whole WCSPH and PBF substeps on the dam break at 2k, 8k and 32k particles,
+//! single- and multi-threaded, and one density pass driven by rayon against Bevy's compute task
+//! pool.
 //!
 //! `cargo bench --bench fluid`; the README's table comes from this and from the headless runner.
 
@@ -7,15 +8,17 @@ use bevy::tasks::{ComputeTaskPool, TaskPool};
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use mazeflow::sim::kernels::Kernels;
 use mazeflow::sim::particles::ParticleStore;
-use mazeflow::sim::scene::Scene;
+use mazeflow::sim::scene::{Scene, SolverKind};
 use mazeflow::sim::wcsph::{CHUNK, DensityOut, Threads, compute_density, density_chunk};
 use mazeflow::sim::{Simulation, build_hash};
 use std::hint::black_box;
 
-/// The dam break at about `n` particles, run 0.1 s so the column is moving and mixed.
-fn dam_break(n: usize) -> Simulation {
+/// The dam break at about `n` particles with `solver`, run 0.1 s so the column is moving and
+/// mixed.
+fn dam_break(n: usize, solver: SolverKind) -> Simulation {
     let mut scene = Scene::load("dam-break").expect("built-in scene");
     scene.set_particle_count(n).expect("particle count");
+    scene.solver.kind = solver;
     let mut sim = Simulation::from_scene(&scene);
     for _ in 0..6 {
         sim.step(1.0 / 60.0);
@@ -24,31 +27,34 @@ fn dam_break(n: usize) -> Simulation {
 }
 
 fn substeps(c: &mut Criterion) {
-    let mut group = c.benchmark_group("wcsph_substep");
-    group.sample_size(20);
-    for n in [2_000usize, 8_000, 32_000] {
-        let base = dam_break(n);
-        group.throughput(Throughput::Elements(base.store.len() as u64));
-        for (name, threads) in [("single", Threads::Single), ("rayon", Threads::Rayon)] {
-            group.bench_with_input(BenchmarkId::new(name, n), &threads, |b, &threads| {
-                let mut sim = base.clone();
-                sim.threads = threads;
-                b.iter(|| {
-                    // A fresh step each time so the clock always has a substep to give.
-                    sim.clock.begin(1.0 / 60.0, 1, 1_000_000);
-                    black_box(sim.substep())
+    for (group_name, solver) in [("wcsph_substep", SolverKind::Wcsph), ("pbf_substep", SolverKind::Pbf)] {
+        let mut group = c.benchmark_group(group_name);
+        group.sample_size(20);
+        for n in [2_000usize, 8_000, 32_000] {
+            let base = dam_break(n, solver);
+            group.throughput(Throughput::Elements(base.store.len() as u64));
+            for (name, threads) in [("single", Threads::Single), ("rayon", Threads::Rayon)] {
+                group.bench_with_input(BenchmarkId::new(name, n), &threads, |b, &threads| {
+                    let mut sim = base.clone();
+                    sim.threads = threads;
+                    b.iter(|| {
+                        // A fresh step each time so the clock always has a substep to give; on
+                        // the pool's threads, as `Simulation::step` runs it.
+                        sim.clock.begin(1.0 / 60.0, 1, 1_000_000);
+                        threads.run(|| black_box(sim.substep()))
+                    });
                 });
-            });
+            }
         }
+        group.finish();
     }
-    group.finish();
 }
 
 fn density_pools(c: &mut Criterion) {
     let mut group = c.benchmark_group("density_pass_pool");
     let pool = ComputeTaskPool::get_or_init(TaskPool::default);
     for n in [8_000usize, 32_000] {
-        let mut sim = dam_break(n);
+        let mut sim = dam_break(n, SolverKind::Wcsph);
         build_hash(&mut sim.store, &mut sim.hash);
         group.throughput(Throughput::Elements(sim.store.len() as u64));
         group.bench_function(BenchmarkId::new("rayon", n), |b| {

@@ -128,9 +128,9 @@ fn hydrostatic_tank_settles_to_rho_g_d() {
 #[test]
 fn pbf_hydrostatic_tank_reads_rho_g_d() {
     let tank = settle_tank(SolverKind::Pbf, None);
-    // Four Jacobi iterations at 1/120 s do not hold a 1 m column: it settles 8 % compressed,
-    // keeps sloshing at about 0.35 m/s RMS, and reads 18 % low a quarter of the way up, 9 % at
-    // half and 3 % at three quarters (measured). Bounds that catch a solve that runs away or
+    // Four Jacobi iterations at 1/120 s do not hold a 1 m column: it settles 7 % compressed,
+    // keeps sloshing at about 0.33 m/s RMS, and reads 20 % low a quarter of the way up, 12 % at
+    // half and 5 % at three quarters (measured). Bounds that catch a solve that runs away or
     // a gross error in the Λ-to-pressure factor, not a claim of rest.
     tank.assert_pressure(0.25);
     assert!(tank.density_error < 0.10, "mean density error {}", tank.density_error);
