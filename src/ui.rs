@@ -460,9 +460,9 @@ fn fluid_section(ui: &mut egui::Ui, fluid: &mut FluidConfig, maze: &mut MazeConf
             ui.add(
                 egui::Slider::new(&mut fluid.max_dt, 1.0 / 960.0..=1.0 / 30.0)
                     .logarithmic(true)
-                    .text("PBF longest substep (s)"),
+                    .text("PBF max step (s)"),
             );
-            ui.add(egui::Slider::new(&mut fluid.cfl, 0.1..=4.0).text("PBF CFL (h per substep)"));
+            ui.add(egui::Slider::new(&mut fluid.cfl, 0.1..=4.0).text("PBF CFL (h/step)"));
         }
         ui.horizontal(|ui| {
             for preset in FLUID_PRESETS {
@@ -494,14 +494,12 @@ fn fluid_section(ui: &mut egui::Ui, fluid: &mut FluidConfig, maze: &mut MazeConf
         // Only what the running solver reads: the other's settings would do nothing.
         if fluid.solver == Solver::Pbf {
             ui.add(egui::Slider::new(&mut fluid.xsph, 0.0..=1.0).text("XSPH viscosity"));
-            ui.add(
-                egui::Slider::new(&mut fluid.relaxation, 1e-3..=1.0).logarithmic(true).text("softness (relaxation)"),
-            );
-            ui.add(egui::Slider::new(&mut fluid.vorticity, 0.0..=1.0).text("vorticity confinement"));
+            ui.add(egui::Slider::new(&mut fluid.relaxation, 1e-3..=1.0).logarithmic(true).text("softness ε"));
+            ui.add(egui::Slider::new(&mut fluid.vorticity, 0.0..=1.0).text("vorticity"));
         } else {
             ui.add(egui::Slider::new(&mut fluid.viscosity, 0.0..=500.0).logarithmic(true).text("viscosity (Pa·s)"));
             ui.add(egui::Slider::new(&mut fluid.k_gas, 1.0e4..=3.0e6).logarithmic(true).text("stiffness (Pa)"));
-            ui.add(egui::Slider::new(&mut fluid.surface_tension, 0.0..=2.0).text("surface tension (N/m)"));
+            ui.add(egui::Slider::new(&mut fluid.surface_tension, 0.0..=2.0).text("tension (N/m)"));
         }
         ui.add(egui::Slider::new(&mut fluid.min_substeps, 1..=64).text("min substeps"));
         ui.add(egui::Slider::new(&mut fluid.max_substeps, 1..=4000).logarithmic(true).text("max substeps"));
@@ -523,7 +521,7 @@ fn view_section(ui: &mut egui::Ui, mode: &mut ViewMode, look: &mut WaterLook) {
                 ui.selectable_value(mode, m, m.name());
             }
         });
-        ui.add(egui::Slider::new(&mut look.radius, 1.0..=4.0).text("blob radius (× spacing)"));
+        ui.add(egui::Slider::new(&mut look.radius, 1.0..=4.0).text("blob radius (× dx)"));
         ui.add(egui::Slider::new(&mut look.threshold, 0.05..=0.95).text("surface threshold"));
         ui.add(egui::Slider::new(&mut look.foam_speed, 0.5..=20.0).text("foam speed (m/s)"));
     });
