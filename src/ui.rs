@@ -296,8 +296,27 @@ pub const FLUID_PRESETS: [FluidPreset; 3] = [
     FluidPreset { name: "soft", k_gas: 1.0e5, viscosity: 5.0, xsph: 0.1, relaxation: 0.2 },
 ];
 
-fn panel(mut cx: EguiContexts, mut p: PanelParams) -> Result {
+/// A flat look for the panel: square corners, bar-shaped slider handles and no feathering, so
+/// every shape is an axis-aligned rectangle. The widgets are what the panel costs under
+/// lavapipe (the Fluid section's sliders alone took 5 frames/s off at 100 particles); flat, the
+/// whole panel ran 1.4–2.4 frames/s faster in three interleaved runs.
+fn flat_style(ctx: &egui::Context) {
+    ctx.all_styles_mut(|s| {
+        let w = &mut s.visuals.widgets;
+        for state in [&mut w.noninteractive, &mut w.inactive, &mut w.hovered, &mut w.active, &mut w.open] {
+            state.corner_radius = egui::CornerRadius::ZERO;
+        }
+        s.visuals.handle_shape = egui::style::HandleShape::Rect { aspect_ratio: 0.5 };
+    });
+    ctx.tessellation_options_mut(|o| o.feathering = false);
+}
+
+fn panel(mut cx: EguiContexts, mut p: PanelParams, mut styled: Local<bool>) -> Result {
     let ctx = cx.ctx_mut()?;
+    if !*styled {
+        flat_style(ctx);
+        *styled = true;
+    }
     if !p.panel.visible {
         if p.inset.0 != 0.0 {
             p.inset.0 = 0.0;
