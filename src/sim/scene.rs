@@ -277,8 +277,8 @@ pub struct Scene {
 pub enum Preset {
     /// PBF, 2 iterations, substeps up to 1/120 s: the cheapest run on the front.
     Fast,
-    /// PBF, 12 iterations, substeps up to 1/60 s, XSPH 0.6: the 8k dam break within 5 % of
-    /// Martin & Moyce and under 3 % mean density error at about twice fast's cost.
+    /// PBF, 10 iterations, substeps up to 1/120 s, XSPH 0.8: the 8k dam break within 5 % of
+    /// Martin & Moyce and under 3 % mean density error at about 1.6× fast's cost.
     Balanced,
     /// WCSPH at full stiffness: within 5 % of Martin & Moyce, 0.1 % density error, 10× the cost.
     Accurate,
