@@ -1,11 +1,13 @@
 //! Fluid benchmarks: whole WCSPH and PBF substeps on the dam break at 2k, 8k and 32k particles,
-//! single- and multi-threaded, and one density pass driven by rayon against Bevy's compute task
-//! pool.
+//! single- and multi-threaded, one density pass driven by rayon against Bevy's compute task
+//! pool, and the demo's water splat at 5k.
 //!
 //! `cargo bench --bench fluid`; the README's table comes from this and from the headless runner.
 
+use bevy::math::{Rect, UVec2};
 use bevy::tasks::{ComputeTaskPool, TaskPool};
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use mazeflow::render::splat::{FIELD_RANGE, Splat, WaterField};
 use mazeflow::sim::kernels::Kernels;
 use mazeflow::sim::particles::ParticleStore;
 use mazeflow::sim::scene::{Scene, SolverKind};
@@ -84,5 +86,33 @@ fn density_pools(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, substeps, density_pools);
+/// The water view's CPU splat of the 5k dam break into the field of a 1280 x 720 window (half
+/// resolution), the domain filling the view's height.
+fn water_splat(c: &mut Criterion) {
+    let sim = dam_break(5_000, SolverKind::Pbf);
+    let mut scene = Scene::load("dam-break").expect("built-in scene");
+    scene.set_particle_count(5_000).expect("particle count");
+    let domain = sim.walls.domain();
+    let size = UVec2::new(640, 360);
+    let height = domain.size().y * 1.08;
+    let view = Rect::from_center_size(domain.center(), bevy::math::Vec2::new(height * 16.0 / 9.0, height));
+    let spacing = scene.spacing;
+    let radius = 2.0 * spacing;
+    let splat =
+        Splat { radius, weight: 4.0 * spacing * spacing / (std::f32::consts::PI * radius * radius), foam_speed: 4.0 };
+    let mut field = WaterField::new(size);
+    let mut bytes = Vec::new();
+    let mut group = c.benchmark_group("water_splat");
+    group.throughput(Throughput::Elements(sim.store.len() as u64));
+    group.bench_function("5k_to_640x360", |b| {
+        b.iter(|| {
+            field.splat(view, &sim.store.pos, &sim.store.vel, splat);
+            field.write_rg8(FIELD_RANGE, &mut bytes);
+            black_box(&bytes);
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, substeps, density_pools, water_splat);
 criterion_main!(benches);

@@ -15,9 +15,14 @@ use bevy::window::{PresentMode, WindowResolution};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
+/// Window sides the demo accepts (logical px).
+pub const WINDOW_RANGE: std::ops::RangeInclusive<u32> = 320..=7680;
+
 /// How the demo runs.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct DemoOptions {
+    /// The window's size (logical px). Default: 1280 x 800.
+    pub window: UVec2,
     /// Run this many frames, print the measured frame rate and exit.
     pub frames: Option<u32>,
     /// Save a PNG of the window after the last frame (implies exiting then; 120 frames unless
@@ -29,6 +34,19 @@ pub struct DemoOptions {
     pub hide_panel: bool,
     /// Run the simulation's passes on one thread.
     pub single_thread: bool,
+}
+
+impl Default for DemoOptions {
+    fn default() -> Self {
+        Self {
+            window: UVec2::new(1280, 800),
+            frames: None,
+            screenshot: None,
+            view: ViewMode::default(),
+            hide_panel: false,
+            single_thread: false,
+        }
+    }
 }
 
 /// Most fixed steps one frame catches up on.
@@ -53,7 +71,10 @@ pub fn run(scene: Scene, opts: DemoOptions) -> Result<(), String> {
     app.add_plugins(DefaultPlugins.set(WindowPlugin {
         primary_window: Some(Window {
             title: format!("mazeflow: {}", scene.name),
-            resolution: WindowResolution::new(1280, 800),
+            resolution: {
+                let size = opts.window.clamp(UVec2::splat(*WINDOW_RANGE.start()), UVec2::splat(*WINDOW_RANGE.end()));
+                WindowResolution::new(size.x, size.y)
+            },
             // A measured run must not be held to the display's refresh rate.
             present_mode: if scripted.is_some() { PresentMode::AutoNoVsync } else { PresentMode::AutoVsync },
             ..default()

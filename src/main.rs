@@ -1,7 +1,8 @@
 //! mazeflow's command line: the demo (no subcommand) and the headless runner.
 
+use bevy::math::UVec2;
 use clap::{Args, Parser, Subcommand};
-use mazeflow::demo::DemoOptions;
+use mazeflow::demo::{DemoOptions, WINDOW_RANGE};
 use mazeflow::headless::{self, RunOptions};
 use mazeflow::render::ViewMode;
 use mazeflow::sim::maze::{
@@ -46,6 +47,9 @@ struct Cli {
     /// Run the simulation on one thread, leaving the other core to the renderer.
     #[arg(long)]
     single_thread: bool,
+    /// The window's size in logical pixels, WIDTHxHEIGHT (each 320..=7680).
+    #[arg(long, default_value = "1280x800", value_name = "WxH")]
+    window: String,
     /// The maze of the `maze` scene.
     #[command(flatten)]
     maze: MazeArgs,
@@ -234,12 +238,26 @@ fn demo_options(cli: &Cli) -> Result<DemoOptions, String> {
         return Err(format!("--screenshot must name a .png file, got '{}'", path.display()));
     }
     Ok(DemoOptions {
+        window: window_size(&cli.window)?,
         frames: cli.frames,
         screenshot: cli.screenshot.clone(),
         view: ViewMode::parse(&cli.view)?,
         hide_panel: cli.hide_panel,
         single_thread: cli.single_thread,
     })
+}
+
+/// The `--window` size: `WIDTHxHEIGHT`, each within [`WINDOW_RANGE`].
+fn window_size(text: &str) -> Result<UVec2, String> {
+    let bad = || {
+        format!("--window must be WIDTHxHEIGHT, each {}..={}, got '{text}'", WINDOW_RANGE.start(), WINDOW_RANGE.end())
+    };
+    let (w, h) = text.split_once(['x', 'X']).ok_or_else(bad)?;
+    let (w, h) = (w.trim().parse::<u32>().map_err(|_| bad())?, h.trim().parse::<u32>().map_err(|_| bad())?);
+    if !WINDOW_RANGE.contains(&w) || !WINDOW_RANGE.contains(&h) {
+        return Err(bad());
+    }
+    Ok(UVec2::new(w, h))
 }
 
 /// Prints a maze and its statistics as ASCII art or one JSON object.

@@ -1,32 +1,32 @@
 //! `RenderPlugin`: the water look, the debug particle view, crisp walls and a camera that keeps
 //! the domain in view.
 //!
-//! Water is drawn in two passes (see `assets/shaders/`):
-//! 1. a field camera (order −1, render layer 1) splats every particle additively into a
-//!    half-resolution `Rg16Float` image: red is the density field, green the same weighted by
-//!    speed (foam). All particles are one mesh entity whose quads read their positions from a
-//!    storage buffer rewritten each frame, so there is one draw call however many particles;
+//! Water is drawn in two steps (the shaders are under `assets/shaders/`):
+//! 1. every particle is splatted additively into a half-resolution field on the CPU
+//!    ([`splat::WaterField`]) and uploaded as an `Rg8Unorm` image: red is the density field,
+//!    green the same weighted by speed (foam);
 //! 2. the main camera thresholds that field in a composite under the wall sprites, drawn only
 //!    in the window tiles some particle's splat reaches: under software Vulkan every composite
 //!    fragment costs a texture sample, and most of a maze holds no water.
 //!
-//! The debug view draws the same quads as dots coloured by speed, density or pressure instead.
+//! The debug view draws the particles as dots coloured by speed, density or pressure: one mesh
+//! entity whose quads read their positions from a storage buffer rewritten each frame, so there
+//! is one draw call however many particles.
+
+pub mod splat;
 
 use crate::fluid::{FluidConfig, FluidDomain, Particles, Wall};
 use bevy::asset::{RenderAssetUsages, load_internal_asset, uuid_handle};
-use bevy::camera::visibility::{NoFrustumCulling, RenderLayers};
-use bevy::camera::{ClearColorConfig, RenderTarget, ScalingMode};
-use bevy::core_pipeline::tonemapping::{DebandDither, Tonemapping};
-use bevy::mesh::{Indices, MeshVertexBufferLayoutRef, PrimitiveTopology};
+use bevy::camera::ScalingMode;
+use bevy::camera::visibility::NoFrustumCulling;
+use bevy::mesh::{Indices, PrimitiveTopology};
 use bevy::prelude::*;
-use bevy::render::render_resource::{
-    AsBindGroup, BlendComponent, BlendFactor, BlendOperation, BlendState, RenderPipelineDescriptor, ShaderType,
-    SpecializedMeshPipelineError, TextureFormat,
-};
+use bevy::render::render_resource::{AsBindGroup, Extent3d, ShaderType, TextureDimension, TextureFormat};
 use bevy::render::storage::ShaderBuffer;
 use bevy::shader::ShaderRef;
-use bevy::sprite_render::{AlphaMode2d, Material2d, Material2dKey, Material2dPlugin};
+use bevy::sprite_render::{AlphaMode2d, Material2d, Material2dPlugin};
 use bevy::window::PrimaryWindow;
+use splat::{FIELD_RANGE, Splat, WaterField};
 
 /// World-units margin kept around the domain when fitting the camera (fraction of its size).
 const MARGIN: f32 = 0.04;
@@ -48,9 +48,6 @@ pub const BACKGROUND_COLOR: Color = Color::srgb(0.06, 0.07, 0.09);
 
 const PARTICLE_SHADER: Handle<Shader> = uuid_handle!("5b3c3f0e-6d0c-4f3e-9a51-1f7a2b0c9d11");
 const WATER_SHADER: Handle<Shader> = uuid_handle!("0c1e9a77-2b7d-4c55-8e0f-6a4d3b2c1e22");
-
-/// The render layer of the field pass.
-const FIELD_LAYER: usize = 1;
 
 /// What the particles look like.
 #[derive(Resource, Reflect, Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -124,25 +121,17 @@ pub struct ViewInset(pub f32);
 #[derive(Component, Debug)]
 pub struct MainCamera;
 
-/// The camera that splats particles into the water field.
-#[derive(Component, Debug)]
-struct FieldCamera;
-
-/// The quads of the field splat or of the debug dots.
-#[derive(Component, Debug)]
-struct ParticleQuads;
-
-/// The GPU-side handles of the particle view.
+/// The particle views' handles, and the water field they upload.
 #[derive(Resource, Debug)]
 struct ParticleView {
     capacity: usize,
     buffer: Handle<ShaderBuffer>,
-    field_material: Handle<ParticleMaterial>,
+    dots_mesh: Handle<Mesh>,
     dot_material: Handle<ParticleMaterial>,
     water_material: Handle<WaterMaterial>,
-    field: Handle<Image>,
-    field_size: UVec2,
-    field_entity: Entity,
+    /// The splatted field and the image it is uploaded to.
+    field: WaterField,
+    field_image: Handle<Image>,
     dots_entity: Entity,
     surface_entity: Entity,
     /// The composite's tile mesh and the tiles it covers (row-major from the top left).
@@ -150,37 +139,14 @@ struct ParticleView {
     covered: Vec<bool>,
 }
 
-/// The uniform of [`ParticleMaterial`].
-#[derive(ShaderType, Clone, Copy, Debug, Default, PartialEq)]
-struct ParticleParams {
-    radius: f32,
-    weight: f32,
-    foam_speed: f32,
-    pad: f32,
-}
-
-/// Draws particle quads from the storage buffer: additive field splats or debug dots.
+/// Draws particle quads from the storage buffer as debug dots.
 #[derive(Asset, TypePath, AsBindGroup, Clone, Debug)]
-#[bind_group_data(ParticleKey)]
 struct ParticleMaterial {
+    /// Dot radius (m).
     #[uniform(0)]
-    params: ParticleParams,
+    radius: f32,
     #[storage(1, read_only)]
     particles: Handle<ShaderBuffer>,
-    field: bool,
-}
-
-/// The pipeline variant of a [`ParticleMaterial`].
-#[repr(C)]
-#[derive(Eq, PartialEq, Hash, Copy, Clone, Debug)]
-struct ParticleKey {
-    field: bool,
-}
-
-impl From<&ParticleMaterial> for ParticleKey {
-    fn from(m: &ParticleMaterial) -> Self {
-        Self { field: m.field }
-    }
 }
 
 impl Material2d for ParticleMaterial {
@@ -190,32 +156,6 @@ impl Material2d for ParticleMaterial {
 
     fn fragment_shader() -> ShaderRef {
         PARTICLE_SHADER.into()
-    }
-
-    fn alpha_mode(&self) -> AlphaMode2d {
-        if self.field { AlphaMode2d::Blend } else { AlphaMode2d::Opaque }
-    }
-
-    fn specialize(
-        descriptor: &mut RenderPipelineDescriptor,
-        _layout: &MeshVertexBufferLayoutRef,
-        key: Material2dKey<Self>,
-    ) -> Result<(), SpecializedMeshPipelineError> {
-        if !key.bind_group_data.field {
-            return Ok(());
-        }
-        // Bevy's 2D blend modes have no additive one: the field sums every splat.
-        let add = BlendComponent {
-            src_factor: BlendFactor::One,
-            dst_factor: BlendFactor::One,
-            operation: BlendOperation::Add,
-        };
-        let fragment = descriptor.fragment.as_mut().expect("a material pipeline has a fragment stage");
-        fragment.shader_defs.push("FIELD".into());
-        for target in fragment.targets.iter_mut().flatten() {
-            target.blend = Some(BlendState { color: add, alpha: add });
-        }
-        Ok(())
     }
 }
 
@@ -229,6 +169,7 @@ struct WaterParams {
     band: f32,
     aa: f32,
     opacity: f32,
+    range: f32,
 }
 
 /// Thresholds the field into water (full screen, under the walls).
@@ -277,8 +218,8 @@ impl Plugin for RenderPlugin {
                 fit_camera,
                 resize_field,
                 draw_walls,
-                upload_particles,
-                cover_water.run_if(resource_equals(ViewMode::Water)),
+                upload_dots.run_if(not(resource_equals(ViewMode::Water))),
+                draw_water.run_if(resource_equals(ViewMode::Water)),
                 apply_view,
             )
                 .chain(),
@@ -290,7 +231,8 @@ impl Plugin for RenderPlugin {
 const FIELD_SCALE: f32 = 0.5;
 
 fn field_image(size: UVec2) -> Image {
-    Image::new_target_texture(size.x, size.y, TextureFormat::Rg16Float, None)
+    let size = Extent3d { width: size.x, height: size.y, depth_or_array_layers: 1 };
+    Image::new_fill(size, TextureDimension::D2, &[0, 0], TextureFormat::Rg8Unorm, RenderAssetUsages::default())
 }
 
 /// The static quad mesh: four corners per particle, each carrying its particle's index in z.
@@ -318,10 +260,10 @@ fn water_params(look: &WaterLook) -> WaterParams {
         band: 0.5,
         aa: 0.06,
         opacity: 0.94,
+        range: FIELD_RANGE,
     }
 }
 
-#[allow(clippy::too_many_arguments)]
 fn setup(
     mut commands: Commands,
     mut meshes: ResMut<Assets<Mesh>>,
@@ -331,52 +273,25 @@ fn setup(
     mut water_materials: ResMut<Assets<WaterMaterial>>,
     look: Res<WaterLook>,
 ) {
-    let field_size = UVec2::new(640, 400);
-    let field = images.add(field_image(field_size));
-    let camera =
-        commands.spawn((Name::new("main camera"), Camera2d, MainCamera, Msaa::Off, bevy_egui::PrimaryEguiContext)).id();
-    commands.spawn((
-        Name::new("field camera"),
-        Camera2d,
-        FieldCamera,
-        Camera { order: -1, clear_color: ClearColorConfig::Custom(Color::NONE), ..default() },
-        RenderTarget::Image(field.clone().into()),
-        Msaa::Off,
-        Tonemapping::None,
-        DebandDither::Disabled,
-        RenderLayers::layer(FIELD_LAYER),
-        // A child of the main camera, so both always look at the same spot.
-        ChildOf(camera),
-    ));
+    // `resize_field` sizes the field to the window on the first frame.
+    let field = WaterField::new(UVec2::ONE);
+    let field_image = images.add(field_image(field.size()));
+    commands.spawn((Name::new("main camera"), Camera2d, MainCamera, Msaa::Off, bevy_egui::PrimaryEguiContext));
     let capacity = INITIAL_CAPACITY;
     let buffer = buffers.add(ShaderBuffer::new(&vec![0u8; capacity * 16], RenderAssetUsages::default()));
-    let mesh = meshes.add(quad_mesh(capacity));
-    let particle_material =
-        |field: bool| ParticleMaterial { params: ParticleParams::default(), particles: buffer.clone(), field };
-    let field_material = particle_materials.add(particle_material(true));
-    let dot_material = particle_materials.add(particle_material(false));
-    let field_entity = commands
-        .spawn((
-            Name::new("water splats"),
-            ParticleQuads,
-            Mesh2d(mesh.clone()),
-            MeshMaterial2d(field_material.clone()),
-            NoFrustumCulling,
-            RenderLayers::layer(FIELD_LAYER),
-        ))
-        .id();
+    let dots_mesh = meshes.add(quad_mesh(capacity));
+    let dot_material = particle_materials.add(ParticleMaterial { radius: 0.0, particles: buffer.clone() });
     let dots_entity = commands
         .spawn((
             Name::new("particle dots"),
-            ParticleQuads,
-            Mesh2d(mesh),
+            Mesh2d(dots_mesh.clone()),
             MeshMaterial2d(dot_material.clone()),
             NoFrustumCulling,
             Transform::from_xyz(0.0, 0.0, 0.5),
             Visibility::Hidden,
         ))
         .id();
-    let water_material = water_materials.add(WaterMaterial { params: water_params(&look), field: field.clone() });
+    let water_material = water_materials.add(WaterMaterial { params: water_params(&look), field: field_image.clone() });
     let surface_mesh = meshes.add(tile_mesh(&[], UVec2::ONE));
     let surface_entity = commands
         .spawn((
@@ -390,12 +305,11 @@ fn setup(
     commands.insert_resource(ParticleView {
         capacity,
         buffer,
-        field_material,
+        dots_mesh,
         dot_material,
         water_material,
         field,
-        field_size,
-        field_entity,
+        field_image,
         dots_entity,
         surface_entity,
         surface_mesh,
@@ -439,18 +353,16 @@ fn resize_field(
     mut view: ResMut<ParticleView>,
     mut images: ResMut<Assets<Image>>,
     mut water_materials: ResMut<Assets<WaterMaterial>>,
-    mut field_camera: Single<&mut RenderTarget, With<FieldCamera>>,
 ) {
     let size = (Vec2::new(window.width(), window.height()) * FIELD_SCALE).max(Vec2::ONE).as_uvec2();
-    if size == view.field_size {
+    if size == view.field.size() {
         return;
     }
-    images.remove(&view.field);
-    view.field = images.add(field_image(size));
-    view.field_size = size;
-    **field_camera = RenderTarget::Image(view.field.clone().into());
+    images.remove(&view.field_image);
+    view.field = WaterField::new(size);
+    view.field_image = images.add(field_image(size));
     if let Some(mut m) = water_materials.get_mut(&view.water_material) {
-        m.field = view.field.clone();
+        m.field = view.field_image.clone();
     }
 }
 
@@ -474,10 +386,10 @@ fn debug_scalar(mode: ViewMode, speed: f32, density: f32, pressure: f32, rest: f
     if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 }
 }
 
-/// Writes the particles into the storage buffer (growing it when needed) and the look into
-/// the materials.
+/// Writes the particles into the dots' storage buffer (growing it when needed) and their
+/// radius into the material.
 #[allow(clippy::too_many_arguments)]
-fn upload_particles(
+fn upload_dots(
     particles: Res<Particles>,
     config: Res<FluidConfig>,
     domain: Res<FluidDomain>,
@@ -487,16 +399,15 @@ fn upload_particles(
     mut buffers: ResMut<Assets<ShaderBuffer>>,
     mut meshes: ResMut<Assets<Mesh>>,
     mut particle_materials: ResMut<Assets<ParticleMaterial>>,
-    mut water_materials: ResMut<Assets<WaterMaterial>>,
-    mut quads: Query<&mut Mesh2d, With<ParticleQuads>>,
+    mut dots: Query<&mut Mesh2d>,
 ) {
     let n = particles.len();
     let view = &mut *view;
     if n > view.capacity {
         view.capacity = n.next_power_of_two();
-        let mesh = meshes.add(quad_mesh(view.capacity));
-        for mut m in &mut quads {
-            m.0 = mesh.clone();
+        view.dots_mesh = meshes.add(quad_mesh(view.capacity));
+        if let Ok(mut m) = dots.get_mut(view.dots_entity) {
+            m.0 = view.dots_mesh.clone();
         }
         buffers.remove(&view.buffer);
         view.buffer = buffers.add(ShaderBuffer::new(&vec![0u8; view.capacity * 16], RenderAssetUsages::default()));
@@ -521,28 +432,12 @@ fn upload_particles(
             }
         }
     }
-    let spacing = config.spacing.max(1e-4);
-    let radius = splat_radius(&look, &config);
-    let field = ParticleParams {
-        radius,
-        // The poly6 profile integrates to πR²/4, so this weight makes a full lattice read 1.
-        weight: 4.0 * spacing * spacing / (std::f32::consts::PI * radius * radius),
-        foam_speed: look.foam_speed.clamp(0.1, 50.0),
-        pad: 0.0,
-    };
-    let dots = ParticleParams { radius: look.dot_radius.clamp(0.2, 2.0) * spacing, ..field };
-    for (handle, params) in [(&view.field_material, field), (&view.dot_material, dots)] {
-        let stale = particle_materials.get(handle).is_some_and(|m| m.particles != view.buffer || m.params != params);
-        if stale && let Some(mut m) = particle_materials.get_mut(handle) {
-            m.params = params;
-            m.particles = view.buffer.clone();
-        }
-    }
-    let water = water_params(&look);
-    if water_materials.get(&view.water_material).is_some_and(|m| m.params != water)
-        && let Some(mut m) = water_materials.get_mut(&view.water_material)
-    {
-        m.params = water;
+    let radius = look.dot_radius.clamp(0.2, 2.0) * config.spacing.max(1e-4);
+    let stale =
+        particle_materials.get(&view.dot_material).is_some_and(|m| m.particles != view.buffer || m.radius != radius);
+    if stale && let Some(mut m) = particle_materials.get_mut(&view.dot_material) {
+        m.radius = radius;
+        m.particles = view.buffer.clone();
     }
 }
 
@@ -607,9 +502,10 @@ fn tile_mesh(covered: &[bool], tiles: UVec2) -> Mesh {
         .with_inserted_indices(Indices::U32(indices))
 }
 
-/// Rebuilds the composite's tiles where the splats reach, padded by two field texels for the
-/// texture filter (in the water view only).
-fn cover_water(
+/// Splats the particles into the field and uploads it, then rebuilds the composite's tiles
+/// where the splats reach, padded by two field texels for the texture filter.
+#[allow(clippy::too_many_arguments)]
+fn draw_water(
     particles: Res<Particles>,
     config: Res<FluidConfig>,
     look: Res<WaterLook>,
@@ -617,17 +513,30 @@ fn cover_water(
     camera: Single<(&Transform, &Projection), With<MainCamera>>,
     mut view: ResMut<ParticleView>,
     mut meshes: ResMut<Assets<Mesh>>,
+    mut images: ResMut<Assets<Image>>,
 ) {
     let (transform, projection) = *camera;
     let Projection::Orthographic(ortho) = projection else { return };
     let ScalingMode::Fixed { width, height } = ortho.scaling_mode else { return };
     let win = Vec2::new(window.width(), window.height()).max(Vec2::ONE);
-    let tiles = (win / TILE_PX).ceil().as_uvec2().max(UVec2::ONE);
     let size = Vec2::new(width, height);
     let rect = Rect::from_center_size(transform.translation.truncate(), size);
+    let spacing = config.spacing.max(1e-4);
+    let radius = splat_radius(&look, &config);
+    let splat = Splat {
+        radius,
+        // The poly6 profile integrates to πR²/4, so this weight makes a full lattice read 1.
+        weight: 4.0 * spacing * spacing / (std::f32::consts::PI * radius * radius),
+        foam_speed: look.foam_speed.clamp(0.1, 50.0),
+    };
+    let view = &mut *view;
+    view.field.splat(rect, &particles.pos, &particles.vel, splat);
+    if let Some(mut image) = images.get_mut(&view.field_image) {
+        view.field.write_rg8(FIELD_RANGE, image.data.get_or_insert_default());
+    }
+    let tiles = (win / TILE_PX).ceil().as_uvec2().max(UVec2::ONE);
     let pad = 2.0 / FIELD_SCALE * size.x / win.x;
-    let radius = splat_radius(&look, &config) + pad;
-    let covered = covered_tiles(&particles.pos, radius, rect, tiles);
+    let covered = covered_tiles(&particles.pos, radius + pad, rect, tiles);
     if covered != view.covered {
         if let Some(mut mesh) = meshes.get_mut(&view.surface_mesh) {
             *mesh = tile_mesh(&covered, tiles);
@@ -636,24 +545,18 @@ fn cover_water(
     }
 }
 
-/// Shows the water or the dots, and runs the field pass only when the water is shown.
-fn apply_view(
-    mode: Res<ViewMode>,
-    view: Res<ParticleView>,
-    mut visibility: Query<&mut Visibility>,
-    mut field_camera: Single<&mut Camera, With<FieldCamera>>,
-) {
+/// Shows the water or the dots.
+fn apply_view(mode: Res<ViewMode>, view: Res<ParticleView>, mut visibility: Query<&mut Visibility>) {
     if !mode.is_changed() {
         return;
     }
     let water = *mode == ViewMode::Water;
     let shown = |on: bool| if on { Visibility::Inherited } else { Visibility::Hidden };
-    for (entity, on) in [(view.field_entity, water), (view.surface_entity, water), (view.dots_entity, !water)] {
+    for (entity, on) in [(view.surface_entity, water), (view.dots_entity, !water)] {
         if let Ok(mut v) = visibility.get_mut(entity) {
             *v = shown(on);
         }
     }
-    field_camera.is_active = water;
 }
 
 #[cfg(test)]

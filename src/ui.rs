@@ -297,9 +297,9 @@ pub const FLUID_PRESETS: [FluidPreset; 3] = [
 ];
 
 /// A flat look for the panel: square corners, bar-shaped slider handles and no feathering, so
-/// every shape is an axis-aligned rectangle. The widgets are what the panel costs under
-/// lavapipe (the Fluid section's sliders alone took 5 frames/s off at 100 particles); flat, the
-/// whole panel ran 1.4–2.4 frames/s faster in three interleaved runs.
+/// every shape is an axis-aligned rectangle. Under lavapipe the panel costs its widgets (the
+/// Fluid section's sliders alone took 5 frames/s off at 100 particles) and its fill (see
+/// `panel`); flat, the whole panel ran 1.4–2.4 frames/s faster in three interleaved runs.
 fn flat_style(ctx: &egui::Context) {
     ctx.all_styles_mut(|s| {
         let w = &mut s.visuals.widgets;
@@ -335,17 +335,22 @@ fn panel(mut cx: EguiContexts, mut p: PanelParams, mut styled: Local<bool>) -> R
         "root".into(),
         egui::UiBuilder::new().layer_id(egui::LayerId::background()).max_rect(ctx.viewport_rect()),
     );
-    let shown = egui::Panel::left("controls").exact_size(PANEL_WIDTH).resizable(false).show(&mut root, |ui| {
-        egui::ScrollArea::vertical().show(ui, |ui| {
-            ui.heading("mazeflow");
-            stats_section(ui, &p.meter, &p.counters, &p.sources, &p.time);
-            controls_section(ui, p.time.is_paused(), &mut actions);
-            maze_section(ui, &mut maze, p.current.as_deref(), &mut actions);
-            fluid_section(ui, &mut fluid, &mut maze, &mut emitters);
-            view_section(ui, &mut mode, &mut look);
-            help_section(ui);
+    // No fill: the window's clear colour is the panel's background (the view stays right of
+    // the panel). Under lavapipe the fill cost 3.6–5.6 ms of rasteriser time a frame at 5k
+    // particles, as much as all the widgets on it (one process, alternating every 60 frames).
+    let frame = egui::Frame::side_top_panel(&ctx.global_style()).fill(egui::Color32::TRANSPARENT);
+    let shown =
+        egui::Panel::left("controls").exact_size(PANEL_WIDTH).resizable(false).frame(frame).show(&mut root, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| {
+                ui.heading("mazeflow");
+                stats_section(ui, &p.meter, &p.counters, &p.sources, &p.time);
+                controls_section(ui, p.time.is_paused(), &mut actions);
+                maze_section(ui, &mut maze, p.current.as_deref(), &mut actions);
+                fluid_section(ui, &mut fluid, &mut maze, &mut emitters);
+                view_section(ui, &mut mode, &mut look);
+                help_section(ui);
+            });
         });
-    });
     let width = shown.response.rect.width();
     if p.inset.0 != width {
         p.inset.0 = width;

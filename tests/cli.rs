@@ -143,6 +143,9 @@ fn bad_demo_and_solver_flags_are_refused_before_any_window_opens() {
     assert_one_line_error(&["--view", "foo"], "unknown view");
     assert_one_line_error(&["--screenshot", "shot.jpg"], "must name a .png file");
     assert_one_line_error(&["--frames", "0"], "--frames must be at least 1");
+    for size in ["1280", "1280x", "axb", "100x720", "1280x99999"] {
+        assert_one_line_error(&["--window", size], "--window must be WIDTHxHEIGHT");
+    }
     assert_one_line_error(&["--solver", "foo"], "unknown solver");
     assert_one_line_error(&["headless", "--solver", "sph", "--seconds", "0.1"], "unknown solver");
 }

@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 /// The demo's wall colour in sRGB bytes (`render::WALL_COLOR`).
 const WALL: [u8; 3] = [204, 191, 168];
 
-/// The panel's width in the 1280-pixel window (`ui::PANEL_WIDTH`).
+/// The panel's width in the default 1280 x 800 window (`ui::PANEL_WIDTH`).
 const PANEL: u32 = 300;
 
 struct Xvfb(Child);
@@ -93,12 +93,13 @@ fn demo_window_shows_water_inside_the_maze_and_the_panel() {
     assert_eq!((w, h), (1280, 800), "the window's size");
     let is_wall = |p: &[u8; 3]| p.iter().zip(WALL).all(|(a, b)| a.abs_diff(b) <= 12);
     let is_water = |p: &[u8; 3]| p[2] > 100 && i32::from(p[2]) > i32::from(p[0]) + 50;
-    let is_panel = |p: &[u8; 3]| p[0] == p[1] && p[1] == p[2] && (20..=40).contains(&p[0]);
+    // The panel has no fill of its own: its widgets and text are grey on the window's background.
+    let is_panel = |p: &[u8; 3]| p[0] == p[1] && p[1] == p[2] && (40..=220).contains(&p[0]);
     let (mut walls, mut panel) = (Vec::new(), 0u32);
     let mut water = Vec::new();
     for (x, y, px) in img.enumerate_pixels() {
         let p = &px.0;
-        if x < PANEL {
+        if x < PANEL - 3 {
             panel += u32::from(is_panel(p));
         } else if is_wall(p) {
             walls.push((x, y));
@@ -107,7 +108,10 @@ fn demo_window_shows_water_inside_the_maze_and_the_panel() {
         }
     }
     let panel_share = f64::from(panel) / f64::from(PANEL * h);
-    assert!(panel_share > 0.5, "the panel's background fills the left strip ({:.0} %)", 100.0 * panel_share);
+    assert!(panel_share > 0.05, "the panel's widgets cover the left strip ({:.1} %)", 100.0 * panel_share);
+    let edge = (PANEL - 3..PANEL + 3)
+        .any(|x| (0..h).filter(|&y| is_panel(&img.get_pixel(x, y).0)).count() as u32 > h * 9 / 10);
+    assert!(edge, "the panel's edge is a grey line down the window");
     assert!(walls.len() > 20_000, "wall pixels: {}", walls.len());
     assert!(water.len() > 2_000, "water pixels: {}", water.len());
     let (x0, x1) = (walls.iter().map(|p| p.0).min().unwrap(), walls.iter().map(|p| p.0).max().unwrap());
@@ -117,7 +121,7 @@ fn demo_window_shows_water_inside_the_maze_and_the_panel() {
     let inside = water.iter().filter(|(x, y)| (x0..=x1).contains(x) && (y0..=y1).contains(y)).count();
     let share = inside as f64 / water.len() as f64;
     eprintln!(
-        "demo window: {} wall, {} water pixels ({:.0} % inside the maze {x0}..{x1} x {y0}..{y1}), panel {:.0} %",
+        "demo window: {} wall, {} water pixels ({:.0} % inside the maze {x0}..{x1} x {y0}..{y1}), panel {:.1} %",
         walls.len(),
         water.len(),
         100.0 * share,

@@ -1,5 +1,5 @@
-// Full-screen composite: thresholds the splatted field into water with a lighter surface band
-// and foam where the water is fast.
+// The composite: thresholds the splatted field into water with a lighter surface band and foam
+// where the water is fast.
 
 struct WaterParams {
     deep: vec4<f32>,
@@ -13,6 +13,8 @@ struct WaterParams {
     aa: f32,
     // Opacity of the water.
     opacity: f32,
+    // Field value a texel's 1 stands for (the field is stored in 8 bits per channel).
+    range: f32,
 }
 
 @group(#{MATERIAL_BIND_GROUP}) @binding(0) var<uniform> params: WaterParams;
@@ -40,7 +42,7 @@ fn vertex(v: Vertex) -> VertexOut {
 
 @fragment
 fn fragment(in: VertexOut) -> @location(0) vec4<f32> {
-    let s = textureSample(field_texture, field_sampler, in.uv).rg;
+    let s = textureSample(field_texture, field_sampler, in.uv).rg * params.range;
     let f = s.r;
     let t = params.threshold;
     let alpha = smoothstep(t - params.aa, t + params.aa, f);
