@@ -61,6 +61,10 @@ struct Script {
     frames: u32,
     screenshot: Option<PathBuf>,
     warmup_end: Option<(Instant, f64)>,
+    /// Frames counted in whole seconds since the warm-up: the running second's start and count,
+    /// and the fewest any finished second held.
+    second: Option<(Instant, u32)>,
+    slowest_second: Option<u32>,
     requested: bool,
 }
 
@@ -93,8 +97,15 @@ pub fn run(scene: Scene, opts: DemoOptions) -> Result<(), String> {
     .insert_resource(opts.view)
     .insert_resource(PanelState { visible: !opts.hide_panel });
     if let Some(frames) = scripted {
-        app.insert_resource(Script { frames, screenshot: opts.screenshot, warmup_end: None, requested: false })
-            .add_systems(Last, script);
+        app.insert_resource(Script {
+            frames,
+            screenshot: opts.screenshot,
+            warmup_end: None,
+            second: None,
+            slowest_second: None,
+            requested: false,
+        })
+        .add_systems(Last, script);
     }
     load_scene(app.world_mut(), &scene);
     app.world_mut().resource_mut::<FluidConfig>().parallel = !opts.single_thread;
@@ -114,8 +125,19 @@ fn script(
     mut exit: MessageWriter<AppExit>,
 ) {
     let warmup = script.frames / 3;
+    let now = Instant::now();
+    if let Some((start, count)) = script.second {
+        // A frame past the second's end closes it and is the next second's first.
+        if now.duration_since(start) >= Duration::from_secs(1) {
+            script.slowest_second = Some(script.slowest_second.map_or(count, |s| s.min(count)));
+            script.second = Some((start + Duration::from_secs(1), 1));
+        } else {
+            script.second = Some((start, count + 1));
+        }
+    }
     if frame.0 == warmup {
-        script.warmup_end = Some((Instant::now(), counters.wall_seconds));
+        script.warmup_end = Some((now, counters.wall_seconds));
+        script.second = Some((now, 0));
     }
     if frame.0 < script.frames || script.requested {
         return;
@@ -124,8 +146,9 @@ fn script(
     if let Some((t0, sim0)) = script.warmup_end {
         let measured = f64::from(script.frames - warmup);
         let secs = t0.elapsed().as_secs_f64();
+        let slowest = script.slowest_second.map_or(String::new(), |n| format!(" (slowest second: {n} frames)"));
         println!(
-            "frames: {measured:.0} counted in {secs:.2} s after {warmup} warm-up: {:.1} frames/s, \
+            "frames: {measured:.0} counted in {secs:.2} s after {warmup} warm-up: {:.1} frames/s{slowest}, \
              simulation {:.2} ms/frame, {} particles",
             measured / secs.max(1e-9),
             (counters.wall_seconds - sim0) * 1000.0 / measured,
