@@ -502,8 +502,9 @@ fn tile_mesh(covered: &[bool], tiles: UVec2) -> Mesh {
         .with_inserted_indices(Indices::U32(indices))
 }
 
-/// Splats the particles into the field and uploads it, then rebuilds the composite's tiles
-/// where the splats reach, padded by two field texels for the texture filter.
+/// Splats the particles into the field and uploads it, writes the look into the composite,
+/// then rebuilds the composite's tiles where the splats reach, padded by two field texels for
+/// the texture filter.
 #[allow(clippy::too_many_arguments)]
 fn draw_water(
     particles: Res<Particles>,
@@ -514,6 +515,7 @@ fn draw_water(
     mut view: ResMut<ParticleView>,
     mut meshes: ResMut<Assets<Mesh>>,
     mut images: ResMut<Assets<Image>>,
+    mut water_materials: ResMut<Assets<WaterMaterial>>,
 ) {
     let (transform, projection) = *camera;
     let Projection::Orthographic(ortho) = projection else { return };
@@ -533,6 +535,12 @@ fn draw_water(
     view.field.splat(rect, &particles.pos, &particles.vel, splat);
     if let Some(mut image) = images.get_mut(&view.field_image) {
         view.field.write_rg8(FIELD_RANGE, image.data.get_or_insert_default());
+    }
+    let water = water_params(&look);
+    if water_materials.get(&view.water_material).is_some_and(|m| m.params != water)
+        && let Some(mut m) = water_materials.get_mut(&view.water_material)
+    {
+        m.params = water;
     }
     let tiles = (win / TILE_PX).ceil().as_uvec2().max(UVec2::ONE);
     let pad = 2.0 / FIELD_SCALE * size.x / win.x;
