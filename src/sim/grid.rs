@@ -30,6 +30,17 @@ pub struct SpatialHash {
     order: Vec<u32>,
 }
 
+/// The cell `(x, y)` of a uniform grid of `cells` (each at least 1) with its lower-left corner
+/// at `origin` and `inv_cell` cells per metre that holds `p`. Points outside the grid, and NaN,
+/// land in the nearest edge cell.
+#[inline]
+pub fn clamped_cell(p: Vec2, origin: Vec2, inv_cell: f32, cells: (usize, usize)) -> (usize, usize) {
+    let q = (p - origin) * inv_cell;
+    // Truncation is floor at q ≥ 0, and `max` sends negatives and NaN to 0 first (no libm floor
+    // call: 2 % of a PBF run); `as usize` saturates +inf to usize::MAX.
+    ((q.x.max(0.0) as usize).min(cells.0 - 1), (q.y.max(0.0) as usize).min(cells.1 - 1))
+}
+
 impl SpatialHash {
     /// A grid covering `bounds` with cells of at least `cell` metres.
     pub fn new(bounds: Aabb, cell: f32) -> Self {
@@ -67,12 +78,7 @@ impl SpatialHash {
     /// Clamped integer cell coordinates of `p` (NaN lands in cell 0).
     #[inline]
     pub fn cell_coords(&self, p: Vec2) -> (usize, usize) {
-        let q = (p - self.origin) * self.inv_cell;
-        // Truncation is floor at q ≥ 0, and `max` sends negatives and NaN to 0 first (no libm
-        // floor call: 2 % of a PBF run); `as usize` saturates +inf to usize::MAX.
-        let cx = (q.x.max(0.0) as usize).min(self.nx - 1);
-        let cy = (q.y.max(0.0) as usize).min(self.ny - 1);
-        (cx, cy)
+        clamped_cell(p, self.origin, self.inv_cell, (self.nx, self.ny))
     }
 
     /// Sorts `positions` by cell. Afterwards `order()` maps sorted slot → input index.
@@ -133,6 +139,17 @@ impl SpatialHash {
 mod tests {
     use super::*;
     use rand::{RngExt, SeedableRng};
+
+    #[test]
+    fn points_outside_the_grid_and_nan_land_in_the_nearest_edge_cell() {
+        let cell = |x: f32, y: f32| clamped_cell(Vec2::new(x, y), Vec2::new(1.0, -1.0), 4.0, (8, 3));
+        assert_eq!(cell(1.0, -1.0), (0, 0));
+        assert_eq!(cell(1.26, -0.76), (1, 0));
+        assert_eq!(cell(2.99, -0.26), (7, 2));
+        assert_eq!(cell(-50.0, 1e9), (0, 2));
+        assert_eq!(cell(f32::INFINITY, f32::NEG_INFINITY), (7, 0));
+        assert_eq!(cell(f32::NAN, f32::NAN), (0, 0));
+    }
     use rand_chacha::ChaCha8Rng;
 
     /// Neighbour lists through the hash (in input indices) against O(N²) brute force.

@@ -7,6 +7,7 @@
 //! rest of its motion. No speed carries a particle through a wall, even one of zero thickness.
 
 use super::geom::Aabb;
+use super::grid::clamped_cell;
 use super::kernels::Kernels;
 use glam::Vec2;
 
@@ -118,8 +119,7 @@ impl WallSet {
     }
 
     fn cell_of(&self, p: Vec2) -> (usize, usize) {
-        let q = (p - self.origin) * self.inv_cell;
-        ((q.x.max(0.0) as usize).min(self.nx - 1), (q.y.max(0.0) as usize).min(self.ny - 1))
+        clamped_cell(p, self.origin, self.inv_cell, (self.nx, self.ny))
     }
 
     /// Inclusive cell range (x0, x1, y0, y1) a rectangle touches, clamped to the grid.
