@@ -113,7 +113,11 @@ impl Default for WaterLook {
     }
 }
 
-/// Logical pixels on the left of the window the view keeps clear (the panel's width).
+/// Most of the window's width the view keeps clear for the panel (1).
+pub const MAX_INSET_SHARE: f32 = 0.5;
+
+/// Logical pixels on the left of the window the view keeps clear (the panel's width, up to
+/// [`MAX_INSET_SHARE`] of the window).
 #[derive(Resource, Default, Clone, Copy, Debug, PartialEq)]
 pub struct ViewInset(pub f32);
 
@@ -326,7 +330,7 @@ fn fit_camera(
     mut projections: Query<&mut Projection, With<Camera2d>>,
 ) {
     let win = Vec2::new(window.width(), window.height()).max(Vec2::ONE);
-    let inset = inset.0.clamp(0.0, win.x * 0.5);
+    let inset = inset.0.clamp(0.0, win.x * MAX_INSET_SHARE);
     let avail = Vec2::new(win.x - inset, win.y).max(Vec2::ONE);
     let r = domain.0;
     let size = (r.size() * (1.0 + 2.0 * MARGIN)).max(Vec2::splat(1e-3));

@@ -8,7 +8,7 @@
 
 use crate::fluid::{FluidConfig, FluidCounters, FluidRuntime, Particles, Solver, WallCollider};
 use crate::maze::{CurrentMaze, MazeConfig, MazeKind, RegenerateMaze};
-use crate::render::{MainCamera, ViewInset, ViewMode, WaterLook};
+use crate::render::{MAX_INSET_SHARE, MainCamera, ViewInset, ViewMode, WaterLook};
 use crate::scene::SceneSources;
 use crate::sim::geom::Aabb;
 use crate::sim::maze::POUR_PARTICLE_RANGE;
@@ -335,10 +335,14 @@ fn panel(mut cx: EguiContexts, mut p: PanelParams, mut styled: Local<bool>) -> R
         "root".into(),
         egui::UiBuilder::new().layer_id(egui::LayerId::background()).max_rect(ctx.viewport_rect()),
     );
-    // No fill: the window's clear colour is the panel's background (the view stays right of
-    // the panel). Under lavapipe the fill cost 3.6–5.6 ms of rasteriser time a frame at 5k
+    // No fill where the view keeps clear of the panel: the window's clear colour is its
+    // background. Under lavapipe the fill cost 3.6–5.6 ms of rasteriser time a frame at 5k
     // particles, as much as all the widgets on it (one process, alternating every 60 frames).
-    let frame = egui::Frame::side_top_panel(&ctx.global_style()).fill(egui::Color32::TRANSPARENT);
+    // A window too narrow to keep the panel clear gets the fill, which hides the maze under it.
+    let mut frame = egui::Frame::side_top_panel(&ctx.global_style());
+    if ctx.viewport_rect().width() * MAX_INSET_SHARE >= PANEL_WIDTH {
+        frame = frame.fill(egui::Color32::TRANSPARENT);
+    }
     let shown =
         egui::Panel::left("controls").exact_size(PANEL_WIDTH).resizable(false).frame(frame).show(&mut root, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| {
