@@ -61,11 +61,41 @@ struct Script {
     frames: u32,
     screenshot: Option<PathBuf>,
     warmup_end: Option<(Instant, f64)>,
-    /// Frames counted in whole seconds since the warm-up: the running second's start and count,
-    /// and the fewest any finished second held.
-    second: Option<(Instant, u32)>,
-    slowest_second: Option<u32>,
+    /// Frames per whole second since the warm-up.
+    seconds: Option<SecondCounter>,
     requested: bool,
+}
+
+/// Counts frames in consecutive whole seconds from a start, keeping the fewest any finished
+/// second held: how well a frame rate holds, where the mean over a run hides a slow stretch.
+#[derive(Debug)]
+struct SecondCounter {
+    start: Instant,
+    count: u32,
+    slowest: Option<u32>,
+}
+
+impl SecondCounter {
+    fn new(start: Instant) -> Self {
+        Self { start, count: 0, slowest: None }
+    }
+
+    /// Counts a frame that ended at `now`. A frame past the running second's end closes it and
+    /// counts in the next; seconds a long frame spans entirely close with no frames.
+    fn frame(&mut self, now: Instant) {
+        let second = Duration::from_secs(1);
+        while now.duration_since(self.start) >= second {
+            self.slowest = Some(self.slowest.map_or(self.count, |s| s.min(self.count)));
+            self.start += second;
+            self.count = 0;
+        }
+        self.count += 1;
+    }
+
+    /// The fewest frames any finished second held (none until one has finished).
+    fn slowest(&self) -> Option<u32> {
+        self.slowest
+    }
 }
 
 /// Opens the window on `scene` and runs until it is closed (or the scripted frames are done).
@@ -101,8 +131,7 @@ pub fn run(scene: Scene, opts: DemoOptions) -> Result<(), String> {
             frames,
             screenshot: opts.screenshot,
             warmup_end: None,
-            second: None,
-            slowest_second: None,
+            seconds: None,
             requested: false,
         })
         .add_systems(Last, script);
@@ -126,18 +155,12 @@ fn script(
 ) {
     let warmup = script.frames / 3;
     let now = Instant::now();
-    if let Some((start, count)) = script.second {
-        // A frame past the second's end closes it and is the next second's first.
-        if now.duration_since(start) >= Duration::from_secs(1) {
-            script.slowest_second = Some(script.slowest_second.map_or(count, |s| s.min(count)));
-            script.second = Some((start + Duration::from_secs(1), 1));
-        } else {
-            script.second = Some((start, count + 1));
-        }
+    if let Some(seconds) = &mut script.seconds {
+        seconds.frame(now);
     }
     if frame.0 == warmup {
         script.warmup_end = Some((now, counters.wall_seconds));
-        script.second = Some((now, 0));
+        script.seconds = Some(SecondCounter::new(now));
     }
     if frame.0 < script.frames || script.requested {
         return;
@@ -146,7 +169,11 @@ fn script(
     if let Some((t0, sim0)) = script.warmup_end {
         let measured = f64::from(script.frames - warmup);
         let secs = t0.elapsed().as_secs_f64();
-        let slowest = script.slowest_second.map_or(String::new(), |n| format!(" (slowest second: {n} frames)"));
+        let slowest = script
+            .seconds
+            .as_ref()
+            .and_then(SecondCounter::slowest)
+            .map_or(String::new(), |n| format!(" (slowest second: {n} frames)"));
         println!(
             "frames: {measured:.0} counted in {secs:.2} s after {warmup} warm-up: {:.1} frames/s{slowest}, \
              simulation {:.2} ms/frame, {} particles",
@@ -181,5 +208,26 @@ fn script(
                 },
             );
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_slowest_second_counts_frames_and_the_empty_seconds_of_a_stall() {
+        let t0 = Instant::now();
+        let at = |ms: u64| t0 + Duration::from_millis(ms);
+        let mut c = SecondCounter::new(t0);
+        // 40 frames in the first second, then 25 in the second.
+        (1..=40).for_each(|k| c.frame(at(k * 25 - 1)));
+        assert_eq!(c.slowest(), None, "no second has finished");
+        (1..=25).for_each(|k| c.frame(at(1000 + k * 39)));
+        c.frame(at(2001));
+        assert_eq!(c.slowest(), Some(25));
+        // A 2.5 s stall closes the third second with its one frame and the fourth with none.
+        c.frame(at(4500));
+        assert_eq!(c.slowest(), Some(0));
     }
 }
