@@ -70,6 +70,13 @@ impl SpatialHash {
         self.cell_start.resize(self.nx * self.ny + 1, 0);
     }
 
+    /// Takes `other`'s layout but not its contents, for a second sort on the same grid.
+    pub fn copy_layout(&mut self, other: &Self) {
+        (self.origin, self.inv_cell, self.cell, self.nx, self.ny) =
+            (other.origin, other.inv_cell, other.cell, other.nx, other.ny);
+        self.cell_start.resize(other.cell_start.len(), 0);
+    }
+
     /// Cell edge length (m), never below the size asked for.
     pub fn cell_size(&self) -> f32 {
         self.cell
@@ -139,6 +146,7 @@ impl SpatialHash {
 mod tests {
     use super::*;
     use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
 
     #[test]
     fn points_outside_the_grid_and_nan_land_in_the_nearest_edge_cell() {
@@ -150,7 +158,6 @@ mod tests {
         assert_eq!(cell(f32::INFINITY, f32::NEG_INFINITY), (7, 0));
         assert_eq!(cell(f32::NAN, f32::NAN), (0, 0));
     }
-    use rand_chacha::ChaCha8Rng;
 
     /// Neighbour lists through the hash (in input indices) against O(N²) brute force.
     fn check_against_brute_force(points: &[Vec2], bounds: Aabb, h: f32) {

@@ -341,7 +341,7 @@ impl PbfScratch {
     /// even itself. Sorted, a cell's neighbours are runs of consecutive slots, read four at a
     /// time with no index in between.
     fn sort_predicted(&mut self, layout: &SpatialHash, store: &mut ParticleStore) {
-        self.grid.clone_from(layout);
+        self.grid.copy_layout(layout);
         self.grid.build(&store.pos);
         let order = self.grid.order();
         let ParticleStore { pos, prev, vel, acc, .. } = store;
