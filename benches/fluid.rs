@@ -96,10 +96,7 @@ fn water_splat(c: &mut Criterion) {
     let size = UVec2::new(640, 360);
     let height = domain.size().y * 1.08;
     let view = Rect::from_center_size(domain.center(), bevy::math::Vec2::new(height * 16.0 / 9.0, height));
-    let spacing = scene.spacing;
-    let radius = 2.0 * spacing;
-    let splat =
-        Splat { radius, weight: 4.0 * spacing * spacing / (std::f32::consts::PI * radius * radius), foam_speed: 4.0 };
+    let splat = Splat::normalised(scene.spacing, 2.0 * scene.spacing, 4.0);
     let mut field = WaterField::new(size);
     let mut bytes = Vec::new();
     let mut group = c.benchmark_group("water_splat");

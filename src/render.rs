@@ -130,7 +130,6 @@ pub struct MainCamera;
 struct ParticleView {
     capacity: usize,
     buffer: Handle<ShaderBuffer>,
-    dots_mesh: Handle<Mesh>,
     dot_material: Handle<ParticleMaterial>,
     water_material: Handle<WaterMaterial>,
     /// The splatted field and the image it is uploaded to.
@@ -283,12 +282,11 @@ fn setup(
     commands.spawn((Name::new("main camera"), Camera2d, MainCamera, Msaa::Off, bevy_egui::PrimaryEguiContext));
     let capacity = INITIAL_CAPACITY;
     let buffer = buffers.add(ShaderBuffer::new(&vec![0u8; capacity * 16], RenderAssetUsages::default()));
-    let dots_mesh = meshes.add(quad_mesh(capacity));
     let dot_material = particle_materials.add(ParticleMaterial { radius: 0.0, particles: buffer.clone() });
     let dots_entity = commands
         .spawn((
             Name::new("particle dots"),
-            Mesh2d(dots_mesh.clone()),
+            Mesh2d(meshes.add(quad_mesh(capacity))),
             MeshMaterial2d(dot_material.clone()),
             NoFrustumCulling,
             Transform::from_xyz(0.0, 0.0, 0.5),
@@ -309,7 +307,6 @@ fn setup(
     commands.insert_resource(ParticleView {
         capacity,
         buffer,
-        dots_mesh,
         dot_material,
         water_material,
         field,
@@ -409,9 +406,8 @@ fn upload_dots(
     let view = &mut *view;
     if n > view.capacity {
         view.capacity = n.next_power_of_two();
-        view.dots_mesh = meshes.add(quad_mesh(view.capacity));
         if let Ok(mut m) = dots.get_mut(view.dots_entity) {
-            m.0 = view.dots_mesh.clone();
+            m.0 = meshes.add(quad_mesh(view.capacity));
         }
         buffers.remove(&view.buffer);
         view.buffer = buffers.add(ShaderBuffer::new(&vec![0u8; view.capacity * 16], RenderAssetUsages::default()));
@@ -527,14 +523,8 @@ fn draw_water(
     let win = Vec2::new(window.width(), window.height()).max(Vec2::ONE);
     let size = Vec2::new(width, height);
     let rect = Rect::from_center_size(transform.translation.truncate(), size);
-    let spacing = config.spacing.max(1e-4);
     let radius = splat_radius(&look, &config);
-    let splat = Splat {
-        radius,
-        // The poly6 profile integrates to πR²/4, so this weight makes a full lattice read 1.
-        weight: 4.0 * spacing * spacing / (std::f32::consts::PI * radius * radius),
-        foam_speed: look.foam_speed.clamp(0.1, 50.0),
-    };
+    let splat = Splat::normalised(config.spacing.max(1e-4), radius, look.foam_speed.clamp(0.1, 50.0));
     let view = &mut *view;
     view.field.splat(rect, &particles.pos, &particles.vel, splat);
     if let Some(mut image) = images.get_mut(&view.field_image) {

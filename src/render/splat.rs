@@ -22,6 +22,14 @@ pub struct Splat {
     pub foam_speed: f32,
 }
 
+impl Splat {
+    /// Splats of `radius` (m) weighted so that particles on a lattice of `spacing` (m) read 1
+    /// inside: the poly6 profile integrates to πR²/4.
+    pub fn normalised(spacing: f32, radius: f32, foam_speed: f32) -> Self {
+        Self { radius, weight: 4.0 * spacing * spacing / (std::f32::consts::PI * radius * radius), foam_speed }
+    }
+}
+
 /// Summed splats on a grid of texels, row-major from the top left as texture coordinates run.
 #[derive(Clone, Debug, Default)]
 pub struct WaterField {
@@ -166,16 +174,14 @@ mod tests {
     }
 
     #[test]
-    fn a_lattice_reads_one_inside_with_the_renderers_weight() {
+    fn a_lattice_reads_one_inside_with_the_normalised_weight() {
         let spacing = 0.02;
-        let radius = 2.0 * spacing;
-        let weight = 4.0 * spacing * spacing / (std::f32::consts::PI * radius * radius);
         let pos: Vec<Vec2> =
             (0..50).flat_map(|i| (0..50).map(move |j| Vec2::new(i as f32, j as f32) * spacing)).collect();
         let vel = vec![Vec2::new(0.0, 9.0); pos.len()];
         let view = Rect::new(0.0, 0.0, 1.0, 1.0);
         let mut field = WaterField::new(UVec2::splat(100));
-        field.splat(view, &pos, &vel, Splat { radius, weight, foam_speed: 4.0 });
+        field.splat(view, &pos, &vel, Splat::normalised(spacing, 2.0 * spacing, 4.0));
         // The texel at (0.5, 0.5) is deep inside the block.
         let inside = field.density[50 * 100 + 50];
         assert!((inside - 1.0).abs() < 0.05, "{inside}");
