@@ -2,26 +2,31 @@
 //! single- and multi-threaded, one density pass driven by rayon against Bevy's compute task
 //! pool, and the demo's water splat at 5k.
 //!
-//! `cargo bench --bench fluid`; the README's table comes from this and from the headless runner.
+//! A substep here is `Fluid::substep`: the same `StageParts::run` calls the demo's stage
+//! systems make (`tests/pipeline.rs` checks they agree to the last bit).
+//! `cargo bench --bench fluid`; `docs/measurements.md` has the figures.
 
 use bevy::math::{Rect, UVec2};
 use bevy::tasks::{ComputeTaskPool, TaskPool};
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use mazeflow::render::splat::{FIELD_RANGE, Splat, WaterField};
-use mazeflow::sim::kernels::Kernels;
-use mazeflow::sim::particles::ParticleStore;
-use mazeflow::sim::scene::{Scene, SolverKind};
-use mazeflow::sim::wcsph::{CHUNK, DensityOut, Threads, compute_density, density_chunk};
-use mazeflow::sim::{Simulation, build_hash};
+use mazeflow::sim::catalog::builtin;
+use mazeflow::sim::fluid::kernels::Kernels;
+use mazeflow::sim::fluid::particles::ParticleStore;
+use mazeflow::sim::fluid::threads::{CHUNK, Threads};
+use mazeflow::sim::fluid::wcsph::{DensityOut, compute_density, density_chunk};
+use mazeflow::sim::fluid::{Fluid, build_hash};
+use mazeflow::sim::physics::SolverKind;
+use mazeflow::sim::simulation::Simulation;
+use mazeflow::view::splat::{FIELD_RANGE, Splat, WaterField};
 use std::hint::black_box;
 
 /// The dam break at about `n` particles with `solver`, run 0.1 s so the column is moving and
 /// mixed.
-fn dam_break(n: usize, solver: SolverKind) -> Simulation {
-    let mut scene = Scene::load("dam-break").expect("built-in scene");
+fn dam_break(n: usize, solver: SolverKind) -> Fluid {
+    let mut scene = builtin("dam-break").expect("built-in scene");
     scene.set_particle_count(n).expect("particle count");
-    scene.solver.kind = solver;
-    let mut sim = Simulation::from_scene(&scene);
+    scene.physics.solver = solver;
+    let mut sim = Simulation::from_scene(&scene).fluid;
     for _ in 0..6 {
         sim.step(1.0 / 60.0);
     }
@@ -43,7 +48,8 @@ fn substeps(c: &mut Criterion) {
                         // A fresh step each time so the clock always has a substep to give; on
                         // the pool's threads, as `Simulation::step` runs it.
                         sim.clock.begin(1.0 / 60.0, 1, 1_000_000);
-                        threads.run(|| black_box(sim.substep()))
+                        threads.run(|| sim.substep());
+                        black_box(&sim.store);
                     });
                 });
             }
@@ -57,14 +63,15 @@ fn density_pools(c: &mut Criterion) {
     let pool = ComputeTaskPool::get_or_init(TaskPool::default);
     for n in [8_000usize, 32_000] {
         let mut sim = dam_break(n, SolverKind::Wcsph);
-        build_hash(&mut sim.store, &mut sim.hash);
+        build_hash(&mut sim.store, &mut sim.grid);
+        let params = *sim.solver.params();
         group.throughput(Throughput::Elements(sim.store.len() as u64));
         group.bench_function(BenchmarkId::new("rayon", n), |b| {
-            b.iter(|| compute_density(Threads::Rayon, &sim.params, &sim.hash, Some(&sim.walls), &mut sim.store));
+            b.iter(|| compute_density(Threads::Rayon, &params, &sim.grid, Some(&sim.walls), &mut sim.store));
         });
         group.bench_function(BenchmarkId::new("bevy_task_pool", n), |b| {
-            let kernels = Kernels::new(sim.params.h);
-            let (params, hash, walls) = (&sim.params, &sim.hash, Some(&sim.walls));
+            let kernels = Kernels::new(params.h);
+            let (params, hash, walls) = (&params, &sim.grid, Some(&sim.walls));
             let store = &mut sim.store;
             b.iter(|| {
                 let ParticleStore { pos, density, pressure, inv_density, pressure_term, .. } = &mut *store;
@@ -90,13 +97,12 @@ fn density_pools(c: &mut Criterion) {
 /// resolution), the domain filling the view's height.
 fn water_splat(c: &mut Criterion) {
     let sim = dam_break(5_000, SolverKind::Pbf);
-    let mut scene = Scene::load("dam-break").expect("built-in scene");
-    scene.set_particle_count(5_000).expect("particle count");
+    let spacing = sim.solver.physics().spacing;
     let domain = sim.walls.domain();
     let size = UVec2::new(640, 360);
     let height = domain.size().y * 1.08;
     let view = Rect::from_center_size(domain.center(), bevy::math::Vec2::new(height * 16.0 / 9.0, height));
-    let splat = Splat::normalised(scene.spacing, 2.0 * scene.spacing, 4.0);
+    let splat = Splat::normalised(spacing, 2.0 * spacing, 4.0);
     let mut field = WaterField::new(size);
     let mut bytes = Vec::new();
     let mut group = c.benchmark_group("water_splat");

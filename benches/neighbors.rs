@@ -2,12 +2,12 @@
 //! particle's neighbours within h) by the spatial hash, a quadtree and brute force, at 1k to
 //! 64k particles, spread uniformly over the dam-break tank or settled in a pool along its floor.
 //!
-//! `cargo bench --bench neighbors`; the README reports the crossover.
+//! `cargo bench --bench neighbors`; `docs/measurements.md` has the figures.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use glam::Vec2;
+use mazeflow::sim::fluid::grid::SpatialHash;
 use mazeflow::sim::geom::Aabb;
-use mazeflow::sim::grid::SpatialHash;
 use mazeflow::sim::quadtree::Quadtree;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;

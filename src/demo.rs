@@ -1,19 +1,21 @@
-//! The windowed demo: the simulation plugins under `DefaultPlugins`, the water view and the
-//! control panel. With [`DemoOptions::frames`] it runs that many frames, reports the frame rate
-//! it counted, optionally saves a screenshot, and exits.
+//! The windowed demo: the simulation plugins ([`MazeflowPlugins`]) under `DefaultPlugins`, with
+//! the view and the control panel. With [`DemoOptions::frames`] it runs that many frames,
+//! reports the frame rate it counted, optionally saves a screenshot, and exits.
 
-use crate::fluid::{FluidConfig, FluidCounters, FluidPlugin, Particles};
-use crate::maze::MazePlugin;
-use crate::render::{RenderPlugin, ViewMode};
-use crate::scene::{ScenePlugin, load_scene};
+use crate::plugins::MazeflowPlugins;
+use crate::plugins::fluid_plugin::{FluidCounters, Particles, SimThreads};
+use crate::plugins::scene_plugin::load_scene;
+use crate::sim::fluid::threads::Threads;
 use crate::sim::scene::Scene;
 use crate::ui::{PanelState, UiPlugin};
+use crate::view::{ViewMode, ViewPlugin};
 use bevy::diagnostic::FrameCount;
+use bevy::platform::time::Instant;
 use bevy::prelude::*;
 use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured};
 use bevy::window::{PresentMode, WindowResolution};
 use std::path::PathBuf;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// Window sides the demo accepts (logical px).
 pub const WINDOW_RANGE: std::ops::RangeInclusive<u32> = 320..=7680;
@@ -123,7 +125,7 @@ pub fn run(scene: Scene, opts: DemoOptions) -> Result<(), String> {
         time.set_max_delta(Duration::from_secs_f64(MAX_STEPS_PER_FRAME / 60.0));
         time
     })
-    .add_plugins((FluidPlugin, ScenePlugin, MazePlugin, RenderPlugin, UiPlugin))
+    .add_plugins((MazeflowPlugins::default(), ViewPlugin, UiPlugin))
     .insert_resource(opts.view)
     .insert_resource(PanelState { visible: !opts.hide_panel });
     if let Some(frames) = scripted {
@@ -137,7 +139,7 @@ pub fn run(scene: Scene, opts: DemoOptions) -> Result<(), String> {
         .add_systems(Last, script);
     }
     load_scene(app.world_mut(), &scene);
-    app.world_mut().resource_mut::<FluidConfig>().parallel = !opts.single_thread;
+    app.insert_resource(SimThreads(Threads::parallel(!opts.single_thread)));
     match app.run() {
         AppExit::Success => Ok(()),
         AppExit::Error(code) => Err(format!("the demo stopped with code {code}")),

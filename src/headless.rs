@@ -1,17 +1,19 @@
-//! The window-less runner behind `mazeflow headless`: the same plugins as the demo in an App
-//! with `MinimalPlugins`, stepped by hand at a fixed frame time.
+//! The window-less runner behind `mazeflow headless`: the demo's simulation plugins
+//! ([`MazeflowPlugins`]) in an App with `MinimalPlugins`, stepped by hand at a fixed frame time.
 
-use crate::fluid::{FluidConfig, FluidCounters, FluidPlugin, Particles};
-use crate::maze::MazePlugin;
-use crate::scene::{ScenePlugin, SceneSources, load_scene};
+use crate::plugins::MazeflowPlugins;
+use crate::plugins::fluid_plugin::{FluidCounters, Particles, SimThreads, measure};
+use crate::plugins::scene_plugin::{SceneSources, load_scene};
+use crate::sim::fluid::stats::FluidStats;
+use crate::sim::fluid::threads::Threads;
 use crate::sim::scene::Scene;
-use crate::sim::stats::FluidStats;
+use bevy::platform::time::Instant;
 use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
 use serde::Serialize;
 use std::io::Write;
-use std::path::PathBuf;
-use std::time::{Duration, Instant};
+use std::path::Path;
+use std::time::Duration;
 
 /// The frame time the runner requests of the fixed-step loop (s): the demo's 60 Hz.
 pub const FRAME: f64 = 1.0 / 60.0;
@@ -64,10 +66,10 @@ pub struct Summary {
     pub flow_rate: f32,
 }
 
-/// A window-less App with the fluid and scene plugins, each `update()` one 60 Hz frame.
+/// A window-less App with the simulation plugins, each `update()` one 60 Hz frame.
 pub fn create_app() -> App {
     let mut app = App::new();
-    app.add_plugins((MinimalPlugins, FluidPlugin, ScenePlugin, MazePlugin));
+    app.add_plugins((MinimalPlugins, MazeflowPlugins::default()));
     set_frame(&mut app, FRAME);
     app.finish();
     app.cleanup();
@@ -87,7 +89,7 @@ fn set_frame(app: &mut App, seconds: f64) {
 pub fn run(opts: &RunOptions) -> (App, Summary) {
     let mut app = create_app();
     load_scene(app.world_mut(), &opts.scene);
-    app.world_mut().resource_mut::<FluidConfig>().parallel = opts.parallel;
+    app.insert_resource(SimThreads(Threads::parallel(opts.parallel)));
     let start = Instant::now();
     let mut last_report = start;
     // Time can stall only if the state diverged (the bound collapses); stop instead of spinning.
@@ -120,7 +122,7 @@ pub fn run(opts: &RunOptions) -> (App, Summary) {
 /// The summary of a world's fluid after `wall_seconds` of stepping.
 pub fn summarize(world: &World, scene: &str, wall_seconds: f64) -> Summary {
     let c = *world.resource::<FluidCounters>();
-    let stats = crate::fluid::measure(world).unwrap_or_default();
+    let stats = measure(world);
     let particles = &world.resource::<Particles>().0;
     let sources = world.resource::<SceneSources>();
     Summary {
@@ -129,7 +131,7 @@ pub fn summarize(world: &World, scene: &str, wall_seconds: f64) -> Summary {
         steps: c.steps,
         substeps: c.substeps,
         capped_steps: c.capped_steps,
-        governor_halvings: world.resource::<crate::fluid::LastPbfReport>().halvings,
+        governor_halvings: c.halvings,
         wall_seconds,
         particle_steps_per_second: if wall_seconds > 0.0 { c.particle_steps as f64 / wall_seconds } else { 0.0 },
         stats,
@@ -142,7 +144,7 @@ pub fn summarize(world: &World, scene: &str, wall_seconds: f64) -> Summary {
 }
 
 /// Writes the particles as CSV with header `x,y,vx,vy,density`.
-pub fn write_csv(world: &World, path: &PathBuf) -> std::io::Result<()> {
+pub fn write_csv(world: &World, path: &Path) -> std::io::Result<()> {
     let p = &world.resource::<Particles>().0;
     let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
     writeln!(out, "x,y,vx,vy,density")?;

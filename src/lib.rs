@@ -2,23 +2,28 @@
 //!
 //! | module | what |
 //! |---|---|
-//! | [`sim`] | the Bevy-free core: kernels, spatial hash, WCSPH, walls, scenes |
-//! | [`fluid`] | `FluidPlugin`: the core's stages as Bevy systems in a fixed-step substep loop |
-//! | [`maze`] | `MazePlugin`: maze walls, regenerated on request while the water flows |
-//! | [`scene`] | `ScenePlugin`: loads a scene into the world, runs its emitters and sinks |
-//! | [`headless`] | the window-less runner behind `mazeflow headless` |
-//! | [`demo`] | the windowed demo: `DefaultPlugins` plus the plugins above |
-//! | [`render`] | `RenderPlugin`: camera, wall sprites, the water shader and the debug view |
-//! | [`ui`] | `UiPlugin`: the egui panel, keys and pointer tools |
-//! | [`trade`] | the speed/accuracy sweep behind `mazeflow trade` |
+//! | [`sim`] | the Bevy-free simulation core: the fluid, walls, physics settings, scenes, mazes |
+//! | [`trade`] | the speed/accuracy sweep behind `mazeflow trade`, on the core |
+//! | [`plugins`] | the Bevy plugins over the core, gathered in `MazeflowPlugins` (feature `app`) |
+//! | [`view`] | `ViewPlugin`: camera, wall sprites, the water and the debug view (feature `app`) |
+//! | [`ui`] | `UiPlugin`: the egui panel, keys and pointer tools (feature `app`) |
+//! | [`demo`] | the windowed demo (feature `app`) |
+//! | [`headless`] | the window-less runner behind `mazeflow headless` (feature `app`) |
+//! | [`cli`] | the command line (feature `app`) |
 #![warn(missing_docs)]
 
-pub mod demo;
-pub mod fluid;
-pub mod headless;
-pub mod maze;
-pub mod render;
-pub mod scene;
 pub mod sim;
 pub mod trade;
+
+#[cfg(feature = "app")]
+pub mod cli;
+#[cfg(feature = "app")]
+pub mod demo;
+#[cfg(feature = "app")]
+pub mod headless;
+#[cfg(feature = "app")]
+pub mod plugins;
+#[cfg(feature = "app")]
 pub mod ui;
+#[cfg(feature = "app")]
+pub mod view;

@@ -80,21 +80,19 @@ fn bad_input_gets_one_clear_line_and_exit_code_2() {
         std::fs::write(&p, text).unwrap();
         p.to_str().unwrap().to_string()
     };
-    let parse =
-        write("parse.ron", "(\n  name: \"x\",\n  domain: (min: (0.0, 0.0), max: (1.0, 1.0)),\n  spacing: ,\n)\n");
-    let zero = write("zero.ron", "(name: \"z\", domain: (min: (0.0, 0.0), max: (1.0, 1.0)), spacing: 0.0)");
-    let neg_density = write(
-        "rho.ron",
-        "(name: \"r\", domain: (min: (0.0, 0.0), max: (1.0, 1.0)), spacing: 0.05, solver: (rest_density: -1.0))",
+    let box_with = |name: &str, rest: &str| {
+        write(name, &format!("(name: \"t\", domain: (min: (0.0, 0.0), max: (1.0, 1.0)), {rest})"))
+    };
+    let parse = write(
+        "parse.ron",
+        "(\n  name: \"x\",\n  domain: (min: (0.0, 0.0), max: (1.0, 1.0)),\n  physics: (spacing: ),\n)\n",
     );
-    let outside = write(
-        "wall.ron",
-        "(name: \"w\", domain: (min: (0.0, 0.0), max: (1.0, 1.0)), spacing: 0.05, walls: [(min: (0.5, 0.5), max: (3.0, 0.6))])",
-    );
-    let nan_h = write(
-        "h.ron",
-        "(name: \"h\", domain: (min: (0.0, 0.0), max: (1.0, 1.0)), spacing: 0.05, solver: (smoothing_ratio: NaN))",
-    );
+    let zero = box_with("zero.ron", "physics: (spacing: 0.0)");
+    let neg_density = box_with("rho.ron", "physics: (spacing: 0.05, rest_density: -1.0)");
+    let outside = box_with("wall.ron", "physics: (spacing: 0.05), walls: [(min: (0.5, 0.5), max: (3.0, 0.6))]");
+    let nan_h = box_with("h.ron", "physics: (smoothing_ratio: NaN)");
+    let heavy = box_with("g.ron", "physics: (gravity: (0.0, -2000.0))");
+    let unknown = box_with("u.ron", "physics: (stifness: 3.0)");
     assert_one_line_error(&["headless", "--scene", "no-such-scene"], "unknown scene");
     assert_one_line_error(&["headless", "--scene", dir.to_str().unwrap()], "cannot read");
     assert_one_line_error(&["headless", "--scene", &parse], "parse.ron:4:");
@@ -102,6 +100,8 @@ fn bad_input_gets_one_clear_line_and_exit_code_2() {
     assert_one_line_error(&["headless", "--scene", &neg_density], "rest_density");
     assert_one_line_error(&["headless", "--scene", &outside], "outside the domain");
     assert_one_line_error(&["headless", "--scene", &nan_h], "smoothing_ratio");
+    assert_one_line_error(&["headless", "--scene", &heavy], "physics.gravity must be");
+    assert_one_line_error(&["headless", "--scene", &unknown], "stifness");
     assert_one_line_error(&["headless", "--seconds", "NaN"], "--seconds");
     assert_one_line_error(&["headless", "--seconds", "-1"], "--seconds");
     assert_one_line_error(&["headless", "--seconds", "abc"], "--seconds");
@@ -134,20 +134,22 @@ fn maze_json_describes_the_grid_and_bad_settings_are_refused() {
     assert_one_line_error(&["maze", "--height", "500"], "height");
     assert_one_line_error(&["maze", "--threshold", "-0.5"], "threshold");
     assert_one_line_error(&["maze", "--bias", "NaN"], "bias");
-    assert_one_line_error(&["maze", "--algorithm", "prim"], "algorithm");
+    assert_one_line_error(&["maze", "--algorithm", "prim"], "threshold, backtracker, kruskal");
     assert_one_line_error(&["maze", "--format", "xml"], "--format");
 }
 
 #[test]
 fn bad_demo_and_solver_flags_are_refused_before_any_window_opens() {
-    assert_one_line_error(&["--view", "foo"], "unknown view");
+    assert_one_line_error(&["--view", "foo"], "water, speed, density, pressure");
     assert_one_line_error(&["--screenshot", "shot.jpg"], "must name a .png file");
-    assert_one_line_error(&["--frames", "0"], "--frames must be at least 1");
+    assert_one_line_error(&["--frames", "0"], "--frames");
     for size in ["1280", "1280x", "axb", "100x720", "1280x99999"] {
-        assert_one_line_error(&["--window", size], "--window must be WIDTHxHEIGHT");
+        assert_one_line_error(&["--window", size], "must be WIDTHxHEIGHT");
     }
-    assert_one_line_error(&["--solver", "foo"], "unknown solver");
-    assert_one_line_error(&["headless", "--solver", "sph", "--seconds", "0.1"], "unknown solver");
+    assert_one_line_error(&["--solver", "foo"], "wcsph, pbf");
+    assert_one_line_error(&["headless", "--solver", "sph", "--seconds", "0.1"], "wcsph, pbf");
+    // Demo flags belong to the demo: after a subcommand they are refused, not ignored.
+    assert_one_line_error(&["--hide-panel", "headless"], "headless");
 }
 
 #[test]
@@ -168,13 +170,13 @@ fn presets_are_named_and_a_bad_one_is_refused() {
     let json: serde_json::Value =
         serde_json::from_str(String::from_utf8_lossy(&out.stdout).lines().last().unwrap()).unwrap();
     assert!(json["governor_halvings"].is_u64() && json["escaped"] == 0);
-    assert_one_line_error(&["headless", "--preset", "turbo", "--seconds", "0.1"], "unknown preset");
-    assert_one_line_error(&["--preset", "turbo"], "unknown preset");
+    assert_one_line_error(&["headless", "--preset", "turbo", "--seconds", "0.1"], "fast, balanced, accurate");
+    assert_one_line_error(&["--preset", "turbo"], "fast, balanced, accurate");
 }
 
 #[test]
 fn trade_refuses_bad_counts_and_missing_directories() {
-    assert_one_line_error(&["trade", "--particles", "2000,x"], "comma-separated counts");
-    assert_one_line_error(&["trade", "--particles", "10"], "comma-separated counts");
+    assert_one_line_error(&["trade", "--particles", "2000,x"], "--particles");
+    assert_one_line_error(&["trade", "--particles", "10"], "100..=200000");
     assert_one_line_error(&["trade", "--out", "/nonexistent/dir"], "existing directory");
 }

@@ -1,14 +1,14 @@
 //! The real-window check: runs the demo binary under Xvfb with Mesa's software Vulkan driver,
 //! takes its own screenshot and checks the picture: water, walls and the panel are there, and
-//! the water is inside the maze. Where no X server or Vulkan driver can be had, it says why it
-//! skipped (`.ci/run` installs both).
+//! the water is inside the maze. Where no X server or Vulkan driver can be had it says why: in
+//! CI (`CI` set, as `.ci/run` sets it) that fails the test, elsewhere it skips.
 
 use std::io::{BufRead, BufReader};
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-/// The demo's wall colour in sRGB bytes (`render::WALL_COLOR`).
+/// The demo's wall colour in sRGB bytes (`view::WALL_COLOR`).
 const WALL: [u8; 3] = [204, 191, 168];
 
 /// The panel's width in the default 1280 x 800 window (`ui::PANEL_WIDTH`).
@@ -37,7 +37,10 @@ fn start_xvfb() -> Result<(Xvfb, String), String> {
     Ok((Xvfb(child), format!(":{n}")))
 }
 
+/// Fails in CI, where this test must run, and skips (saying why) elsewhere.
 fn skip(why: &str) {
+    let ci = std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "0" && v != "false");
+    assert!(!ci, "the demo window test cannot run in CI: {why}");
     eprintln!("SKIPPED demo window test: {why}");
 }
 

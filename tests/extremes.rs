@@ -6,19 +6,21 @@ mod common;
 
 use bevy::prelude::*;
 use common::*;
-use mazeflow::fluid::{FluidCounters, FluidRuntime, Particles};
-use mazeflow::sim::Simulation;
+use mazeflow::plugins::fluid_plugin::{FluidCounters, FluidSolver, Particles};
+use mazeflow::sim::fluid::Fluid;
+use mazeflow::sim::fluid::particles::ParticleStore;
 use mazeflow::sim::geom::Aabb;
-use mazeflow::sim::particles::ParticleStore;
-use mazeflow::sim::scene::{Scene, SolverKind};
+use mazeflow::sim::physics::SolverKind;
+use mazeflow::sim::scene::Scene;
+use mazeflow::sim::walls::WallSet;
 
 /// Kinetic, compression and potential energy above the domain floor (J per metre of depth).
 fn total_energy(app: &App) -> f64 {
     let world = app.world();
     let p = &world.resource::<Particles>().0;
-    let rt = world.resource::<FluidRuntime>();
-    let g = f64::from(-rt.params.gravity.y);
-    let m = f64::from(rt.params.mass);
+    let params = world.resource::<FluidSolver>().params();
+    let g = f64::from(-params.gravity.y);
+    let m = f64::from(params.mass);
     let s = summary(app);
     s.stats.kinetic_energy + s.stats.compression_energy + p.pos.iter().map(|q| m * g * f64::from(q.y)).sum::<f64>()
 }
@@ -46,8 +48,8 @@ fn dam(n: usize, edit: impl FnOnce(&mut Scene)) -> App {
 fn requested_step_ten_times_the_cfl_bound_is_substepped() {
     let mut app = dam(400, |_| {});
     let bound = {
-        let rt = app.world().resource::<FluidRuntime>();
-        0.25 * rt.params.h / rt.params.sound_speed()
+        let params = app.world().resource::<FluidSolver>().params();
+        0.25 * params.h / params.sound_speed()
     };
     app.world_mut().insert_resource(Time::<Fixed>::from_seconds(f64::from(10.0 * bound)));
     run_checked(&mut app, 0.2, "dt = 10× CFL");
@@ -58,7 +60,7 @@ fn requested_step_ten_times_the_cfl_bound_is_substepped() {
 
 #[test]
 fn a_binding_substep_cap_slows_time_instead_of_exploding() {
-    let app = dam(400, |s| s.solver.max_substeps = 3);
+    let app = dam(400, |s| s.physics.max_substeps = 3);
     let mut app = app;
     for _ in 0..40 {
         app.update();
@@ -73,31 +75,29 @@ fn a_binding_substep_cap_slows_time_instead_of_exploding() {
 fn stiffness_from_1e2_to_1e8_stays_stable() {
     for k in [1e2f32, 1e4, 1e6, 1e8] {
         let seconds = if k >= 1e8 { 0.05 } else { 0.3 };
-        run_checked(&mut dam(300, |s| s.solver.k_gas = k), seconds, &format!("k_gas = {k:e}"));
+        run_checked(&mut dam(300, |s| s.physics.k_gas = k), seconds, &format!("k_gas = {k:e}"));
     }
 }
 
 #[test]
 fn zero_and_very_high_viscosity_stay_stable() {
     for mu in [0.0f32, 1e4] {
-        run_checked(&mut dam(300, |s| s.solver.viscosity = mu), 0.3, &format!("μ = {mu}"));
+        run_checked(&mut dam(300, |s| s.physics.viscosity = mu), 0.3, &format!("μ = {mu}"));
     }
 }
 
 /// The dam-break tank at its 2k-particle resolution, holding only `points`.
 fn with_particles(points: &[(Vec2, Vec2)], edit: impl FnOnce(&mut Scene)) -> App {
-    let mut scene = Scene::load("dam-break").unwrap();
-    scene.set_particle_count(2000).unwrap();
-    edit(&mut scene);
+    let scene = scene("dam-break", Some(2000), edit);
     let mut store = ParticleStore::default();
     for &(p, v) in points {
         store.push(p, v);
     }
     // The core computes the starting densities, so the energy bound counts their compression.
-    let sim = Simulation::from_scene(&scene);
-    let sim = Simulation::new(store, sim.walls, sim.params, sim.response, sim.substep_limits);
-    let mut app = dam(2000, |s| *s = scene.clone());
-    app.world_mut().insert_resource(Particles(sim.store));
+    let walls = WallSet::for_physics(scene.domain, scene.walls.clone(), &scene.physics);
+    let fluid = Fluid::new(&scene.physics, walls, store);
+    let mut app = app_for(&scene);
+    app.world_mut().insert_resource(Particles(fluid.store));
     app
 }
 
@@ -123,7 +123,7 @@ fn two_particles_at_one_point_separate() {
 fn every_particle_in_one_cell() {
     let h = {
         let app = dam(2000, |_| {});
-        app.world().resource::<FluidRuntime>().params.h
+        app.world().resource::<FluidSolver>().params().h
     };
     let pts: Vec<(Vec2, Vec2)> = (0..200)
         .map(|k| {
@@ -145,7 +145,7 @@ fn a_particle_at_1000_m_per_s_stops_at_a_zero_thickness_wall() {
 
 /// The same scene under PBF.
 fn pbf(s: &mut Scene) {
-    s.solver.kind = SolverKind::Pbf;
+    s.physics.solver = SolverKind::Pbf;
 }
 
 #[test]
@@ -153,7 +153,7 @@ fn pbf_zero_and_a_hundred_iterations_stay_stable() {
     for iterations in [0u32, 100] {
         let mut app = dam(300, |s| {
             pbf(s);
-            s.solver.iterations = iterations;
+            s.physics.iterations = iterations;
         });
         run_checked(&mut app, 0.3, &format!("PBF, {iterations} iterations"));
     }
@@ -164,7 +164,7 @@ fn pbf_huge_steps_stay_stable() {
     // The longest substep a scene may ask for, and frames ten times the usual length.
     let mut app = dam(400, |s| {
         pbf(s);
-        s.solver.max_dt = 0.1;
+        s.physics.max_dt = 0.1;
     });
     app.world_mut().insert_resource(Time::<Fixed>::from_seconds(1.0 / 6.0));
     run_checked(&mut app, 1.0, "PBF, max_dt 0.1 s, 1/6 s frames");

@@ -4,47 +4,116 @@ mod common;
 
 use bevy::prelude::*;
 use common::*;
-use mazeflow::fluid::{FluidConfig, FluidCounters, FluidSubstep, FluidSystems, Particles, Wall};
+use mazeflow::plugins::fluid_plugin::{FluidCounters, FluidSolver, Particles, SimThreads, Wall};
+use mazeflow::plugins::{FluidSubstep, FluidSystems};
+use mazeflow::sim::fluid::threads::Threads;
+use mazeflow::sim::geom::Aabb;
+use mazeflow::sim::physics::{Preset, SolverKind};
 use mazeflow::sim::reference::martin_moyce;
-use mazeflow::sim::scene::{Preset, SolverKind};
 
+/// What each stage was seen to do: the stage, and whether the positions and the velocities
+/// changed in it.
 #[derive(Resource, Default)]
-struct StageLog(Vec<FluidSystems>);
+struct StageLog(Vec<(FluidSystems, bool, bool)>);
 
-fn recorder(stage: FluidSystems) -> impl FnMut(ResMut<StageLog>) {
-    move |mut log: ResMut<StageLog>| log.0.push(stage)
+/// The particles as the last stage left them.
+#[derive(Resource, Default)]
+struct Before(Vec<Vec2>, Vec<Vec2>);
+
+fn recorder(stage: FluidSystems) -> impl FnMut(Res<Particles>, ResMut<Before>, ResMut<StageLog>) {
+    move |particles, mut before, mut log| {
+        // Sorting reorders the store: compare as sorted sets of values, not slot by slot.
+        let key = |v: &[Vec2]| {
+            let mut k: Vec<(u32, u32)> = v.iter().map(|p| (p.x.to_bits(), p.y.to_bits())).collect();
+            k.sort_unstable();
+            k
+        };
+        let moved = key(&particles.pos) != key(&before.0);
+        let accelerated = key(&particles.vel) != key(&before.1);
+        log.0.push((stage, moved, accelerated));
+        *before = Before(particles.pos.clone(), particles.vel.clone());
+    }
 }
 
-#[test]
-fn stages_run_in_the_seeds_order_once_per_substep() {
-    let mut app = app_with("dam-break", Some(300), |_| {});
-    app.init_resource::<StageLog>();
-    // Registered in reverse so only the set chaining can put them in order.
-    for stage in [
-        FluidSystems::Collide,
-        FluidSystems::Integrate,
-        FluidSystems::Forces,
-        FluidSystems::Density,
-        FluidSystems::BuildHash,
-    ] {
-        app.add_systems(FluidSubstep, recorder(stage).in_set(stage));
+/// Records every stage of the first frames of a dam break under `solver`: by recorders inside
+/// the stage sets (registered in reverse, so only the sets' chaining can put them in order) or,
+/// with `between`, by probes placed after each stage's set and before the next.
+fn stage_log(solver: SolverKind, between: bool) -> (Vec<(FluidSystems, bool, bool)>, usize) {
+    let mut app = app_with("dam-break", Some(300), |s| s.physics.solver = solver);
+    let start = &app.world().resource::<Particles>().0;
+    let before = Before(start.pos.clone(), start.vel.clone());
+    app.init_resource::<StageLog>().insert_resource(before);
+    for (k, stage) in SEED_ORDER.into_iter().enumerate().rev() {
+        if between {
+            let probe = recorder(stage).after(stage);
+            match SEED_ORDER.get(k + 1) {
+                Some(&next) => app.add_systems(FluidSubstep, probe.before(next)),
+                None => app.add_systems(FluidSubstep, probe),
+            };
+        } else {
+            app.add_systems(FluidSubstep, recorder(stage).in_set(stage));
+        }
     }
     for _ in 0..3 {
         app.update();
     }
-    let log = &app.world().resource::<StageLog>().0;
     let substeps = app.world().resource::<FluidCounters>().substeps as usize;
-    assert!(substeps >= 3, "at least one substep per fixed step");
-    assert_eq!(log.len(), 5 * substeps);
-    let seed_order = [
-        FluidSystems::BuildHash,
-        FluidSystems::Density,
-        FluidSystems::Forces,
-        FluidSystems::Integrate,
-        FluidSystems::Collide,
+    (app.world_mut().remove_resource::<StageLog>().unwrap().0, substeps)
+}
+
+/// The seed's stages, in the seed's order.
+const SEED_ORDER: [FluidSystems; 5] = [
+    FluidSystems::BuildHash,
+    FluidSystems::Density,
+    FluidSystems::Forces,
+    FluidSystems::Integrate,
+    FluidSystems::Collide,
+];
+
+#[test]
+fn stages_run_in_the_seeds_order_once_per_substep_for_both_solvers() {
+    for solver in [SolverKind::Wcsph, SolverKind::Pbf] {
+        let (log, substeps) = stage_log(solver, false);
+        assert!(substeps >= 3, "{solver}: at least one substep per fixed step");
+        assert_eq!(log.len(), 5 * substeps, "{solver}");
+        for chunk in log.chunks(5) {
+            let order: Vec<FluidSystems> = chunk.iter().map(|e| e.0).collect();
+            assert_eq!(order, SEED_ORDER, "{solver}");
+        }
+    }
+}
+
+#[test]
+fn each_stage_does_what_its_documentation_says_under_each_solver() {
+    // (stage, moves the particles, changes their velocities); `None`: either (collisions).
+    let wcsph = [
+        (FluidSystems::BuildHash, Some(false), Some(false)),
+        (FluidSystems::Density, Some(false), Some(false)),
+        (FluidSystems::Forces, Some(false), Some(false)),
+        (FluidSystems::Integrate, Some(true), Some(true)),
+        (FluidSystems::Collide, None, None),
     ];
-    for chunk in log.chunks(5) {
-        assert_eq!(chunk, seed_order);
+    let pbf = [
+        (FluidSystems::BuildHash, Some(false), Some(false)),
+        (FluidSystems::Density, Some(true), Some(true)),
+        (FluidSystems::Forces, Some(false), Some(true)),
+        (FluidSystems::Integrate, Some(false), Some(false)),
+        (FluidSystems::Collide, None, None),
+    ];
+    for (solver, expected) in [(SolverKind::Wcsph, wcsph), (SolverKind::Pbf, pbf)] {
+        let (log, substeps) = stage_log(solver, true);
+        assert_eq!(log.len(), 5 * substeps, "{solver}");
+        for (n, chunk) in log.chunks(5).enumerate() {
+            for (&(stage, moved, accelerated), (want, want_moved, want_accelerated)) in chunk.iter().zip(expected) {
+                assert_eq!(stage, want, "{solver}: substep {n}");
+                if let Some(m) = want_moved {
+                    assert_eq!(moved, m, "{solver}: substep {n}, {stage:?} moved particles");
+                }
+                if let Some(a) = want_accelerated {
+                    assert_eq!(accelerated, a, "{solver}: substep {n}, {stage:?} changed velocities");
+                }
+            }
+        }
     }
 }
 
@@ -60,7 +129,7 @@ fn pbf_dam_break_front_follows_martin_and_moyce() {
 
 /// The surge front at T = 1.2, 2 and 2.5 within 10 % of Martin & Moyce, nothing lost.
 fn dam_break_front(kind: SolverKind) {
-    let mut app = app_with("dam-break", Some(2000), |s| s.solver.kind = kind);
+    let mut app = app_with("dam-break", Some(2000), |s| s.physics.solver = kind);
     let n0 = app.world().resource::<Particles>().len();
     let a = 1.0f64;
     let t_scale = (a / (2.0 * 9.81f64)).sqrt();
@@ -102,14 +171,14 @@ fn dam_break_front(kind: SolverKind) {
 fn pressure_at(app: &App, y: f32) -> (f32, f32) {
     let world = app.world();
     let p = &world.resource::<Particles>().0;
-    let rt = world.resource::<mazeflow::fluid::FluidRuntime>();
+    let params = *world.resource::<FluidSolver>().params();
     let band: Vec<f32> = (0..p.len())
         .filter(|&i| (p.pos[i].y - y).abs() < 0.05 && (0.2..0.8).contains(&p.pos[i].x))
         .map(|i| p.pressure[i])
         .collect();
     assert!(band.len() > 20, "{} particles in the band", band.len());
     let above = p.pos.iter().filter(|q| q.y > y).count() as f32;
-    (band.iter().sum::<f32>() / band.len() as f32, above * rt.params.mass * 9.81)
+    (band.iter().sum::<f32>() / band.len() as f32, above * params.mass * 9.81)
 }
 
 #[test]
@@ -174,9 +243,9 @@ impl Tank {
 /// profile is read a quarter, half and three quarters of the way up to the surface.
 fn settle_tank(kind: SolverKind, preset: Option<Preset>) -> Tank {
     let mut app = app_with("hydrostatic", Some(1500), |s| {
-        s.solver.kind = kind;
+        s.physics.solver = kind;
         if let Some(p) = preset {
-            p.apply(&mut s.solver);
+            p.apply(&mut s.physics);
         }
     });
     run_for(&mut app, 2.0);
@@ -193,7 +262,7 @@ fn settle_tank(kind: SolverKind, preset: Option<Preset>) -> Tank {
     }
     let s = summary(&app);
     assert_healthy(&s, "hydrostatic");
-    let mass = app.world().resource::<mazeflow::fluid::FluidRuntime>().params.mass;
+    let mass = app.world().resource::<FluidSolver>().params().mass;
     let v_rms = (2.0 * s.stats.kinetic_energy / (f64::from(mass) * s.stats.particles as f64)).sqrt();
     println!(
         "{kind:?} {preset:?}: surface {surface:.3} m; at {PROFILE:?} of it {measured:.0?} Pa vs ρ₀ g d = {expected:.0?} Pa, RMS speed {v_rms:.3} m/s, {:?}",
@@ -210,14 +279,15 @@ fn walls_are_rebuilt_only_when_they_change() {
     }
     let rebuilds = |app: &App| app.world().resource::<FluidCounters>().wall_rebuilds;
     assert_eq!(rebuilds(&app), 1);
-    let wall = app.world_mut().spawn(Wall(Rect::new(2.0, 0.0, 2.1, 0.5))).id();
+    let rect = |x0: f32, y0: f32, x1: f32, y1: f32| Aabb::from_corners(Vec2::new(x0, y0), Vec2::new(x1, y1));
+    let wall = app.world_mut().spawn(Wall(rect(2.0, 0.0, 2.1, 0.5))).id();
     app.update();
     assert_eq!(rebuilds(&app), 2);
     for _ in 0..3 {
         app.update();
     }
     assert_eq!(rebuilds(&app), 2);
-    app.world_mut().get_mut::<Wall>(wall).unwrap().0 = Rect::new(2.0, 0.0, 2.2, 0.6);
+    app.world_mut().get_mut::<Wall>(wall).unwrap().0 = rect(2.0, 0.0, 2.2, 0.6);
     app.update();
     assert_eq!(rebuilds(&app), 3);
     app.world_mut().despawn(wall);
@@ -231,7 +301,7 @@ fn a_wall_spawned_over_water_moves_particles_out_not_away() {
     app.update();
     let n = app.world().resource::<Particles>().len();
     // A block through the middle of the column.
-    app.world_mut().spawn(Wall(Rect::new(0.3, 0.5, 0.7, 1.0)));
+    app.world_mut().spawn(Wall(Aabb::from_corners(Vec2::new(0.3, 0.5), Vec2::new(0.7, 1.0))));
     app.update();
     let s = summary(&app);
     assert_healthy(&s, "after the new wall");
@@ -243,7 +313,7 @@ fn a_wall_spawned_over_water_moves_particles_out_not_away() {
 fn parallel_and_single_threaded_apps_agree_exactly() {
     let run = |parallel: bool| {
         let mut app = app_with("dam-break", Some(1500), |_| {});
-        app.world_mut().resource_mut::<FluidConfig>().parallel = parallel;
+        app.insert_resource(SimThreads(Threads::parallel(parallel)));
         for _ in 0..6 {
             app.update();
         }

@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 /// An axis-aligned rectangle in metres; `min == max` on one axis is a zero-thickness wall.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "app", derive(bevy::reflect::Reflect))]
 pub struct Aabb {
     /// Lower-left corner (m).
     pub min: Vec2,

@@ -1,8 +1,111 @@
 //! Pointer tools: what a mouse does to the water. Stirring steers the velocities in a disc,
-//! erasing removes the particles in one (pouring reuses an emitter, see [`super::sources`]).
+//! erasing removes the particles in one, pouring runs an emitter under the pointer; every
+//! particle a tool adds or removes is counted in the scene's [`Sources`].
 
-use super::particles::ParticleStore;
+use super::fluid::particles::ParticleStore;
+use super::geom::Aabb;
+use super::scene::Emitter;
+use super::scene::sources::{EmitterState, Sources};
+use super::walls::WallSet;
 use glam::Vec2;
+
+/// Most particles live while the pointer pours: it stops adding beyond this.
+pub const POUR_CAP: usize = 20_000;
+
+/// How strongly a push drags the water along, at the disc's centre (1).
+const PUSH_BLEND: f32 = 0.5;
+
+/// How fast a pull draws water to the pointer (m/s), and how strongly (1).
+const PULL: (f32, f32) = (2.0, 0.3);
+
+/// One use of a pointer tool, as the demo's input produces it (and a script or test can).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Tool {
+    /// Drag the water within `radius` (m) of `at` along at `velocity` (m/s).
+    Push {
+        /// Centre (m).
+        at: Vec2,
+        /// Radius (m).
+        radius: f32,
+        /// The pointer's velocity (m/s).
+        velocity: Vec2,
+    },
+    /// Pull the water within `radius` (m) of `at` toward it.
+    Pull {
+        /// Centre (m).
+        at: Vec2,
+        /// Radius (m).
+        radius: f32,
+    },
+    /// Remove the water within `radius` (m) of `at`.
+    Erase {
+        /// Centre (m).
+        at: Vec2,
+        /// Radius (m).
+        radius: f32,
+    },
+    /// Pour `rate` particles per second for `seconds` into a square of side `radius` (m) at `at`.
+    Pour {
+        /// Centre (m).
+        at: Vec2,
+        /// Side of the square (m).
+        radius: f32,
+        /// Particles per second (1/s).
+        rate: f32,
+        /// How long the button was held this frame (s).
+        seconds: f32,
+    },
+}
+
+/// The tools and what they keep between uses (the pour's fractional particles and next site).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Toolbox {
+    pour: EmitterState,
+}
+
+impl Default for Toolbox {
+    fn default() -> Self {
+        Self { pour: EmitterState::new(pour_emitter(Vec2::ZERO, 0.1, 0.0)) }
+    }
+}
+
+fn pour_emitter(at: Vec2, radius: f32, rate: f32) -> Emitter {
+    let half = Vec2::splat(0.5 * radius);
+    Emitter { area: Aabb { min: at - half, max: at + half }, rate, velocity: Vec2::ZERO, max_live: Some(POUR_CAP) }
+}
+
+impl Toolbox {
+    /// Uses `tool` on `store`, placing poured particles at `spacing` among `walls`, and counts
+    /// what it added or removed in `sources`; returns how many particles it touched, added or
+    /// removed.
+    pub fn apply(
+        &mut self,
+        tool: Tool,
+        store: &mut ParticleStore,
+        sources: &mut Sources,
+        walls: &WallSet,
+        spacing: f32,
+    ) -> usize {
+        match tool {
+            Tool::Push { at, radius, velocity } => stir(store, at, radius, Stir::Drag(velocity), PUSH_BLEND),
+            Tool::Pull { at, radius } => stir(store, at, radius, Stir::Pull(PULL.0), PULL.1),
+            Tool::Erase { at, radius } => {
+                let n = erase(store, at, radius);
+                sources.erased += n as u64;
+                n
+            }
+            Tool::Pour { at, radius, rate, seconds } => {
+                if !(at.is_finite() && radius.is_finite() && radius > 0.0) {
+                    return 0;
+                }
+                self.pour.emitter = pour_emitter(at, radius, rate.max(0.0));
+                let n = self.pour.emit(seconds, spacing, store, walls);
+                sources.emitted += n as u64;
+                n
+            }
+        }
+    }
+}
 
 /// Largest speed a tool may give a particle (m/s), so a flick of the mouse cannot launch water
 /// past what the time-step bound handles gracefully.
@@ -55,6 +158,26 @@ pub fn erase(store: &mut ParticleStore, center: Vec2, radius: f32) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_toolbox_counts_what_it_adds_and_removes() {
+        let walls = WallSet::new(Aabb::from_corners(Vec2::ZERO, Vec2::splat(1.0)), vec![], 0.05, 1e-5);
+        let (mut store, mut sources, mut tools) = (ParticleStore::default(), Sources::default(), Toolbox::default());
+        let at = Vec2::splat(0.5);
+        let poured = tools.apply(
+            Tool::Pour { at, radius: 0.2, rate: 600.0, seconds: 0.1 },
+            &mut store,
+            &mut sources,
+            &walls,
+            0.02,
+        );
+        assert_eq!((poured, store.len() as u64, sources.emitted), (60, 60, 60));
+        let erased = tools.apply(Tool::Erase { at, radius: 0.05 }, &mut store, &mut sources, &walls, 0.02);
+        assert!(erased > 0);
+        assert_eq!(store.len() as u64, sources.emitted - sources.erased);
+        let bad = Tool::Pour { at: Vec2::NAN, radius: 0.2, rate: 600.0, seconds: 0.1 };
+        assert_eq!(tools.apply(bad, &mut store, &mut sources, &walls, 0.02), 0);
+    }
 
     fn row(n: usize) -> ParticleStore {
         let mut s = ParticleStore::default();

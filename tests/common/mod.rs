@@ -2,24 +2,35 @@
 #![allow(dead_code)]
 
 use bevy::prelude::*;
-use mazeflow::fluid::{FluidCounters, Particles};
 use mazeflow::headless::{Summary, create_app, summarize};
-use mazeflow::maze::MazeConfig;
-use mazeflow::scene::{SceneSources, load_scene};
-use mazeflow::sim::maze::{Maze, pour_scene};
+use mazeflow::plugins::fluid_plugin::{FluidCounters, Particles};
+use mazeflow::plugins::maze_plugin::MazeConfig;
+use mazeflow::plugins::scene_plugin::{SceneSources, load_scene};
+use mazeflow::sim::catalog::{builtin, pour_scene};
+use mazeflow::sim::maze::{Maze, MazeSettings};
 use mazeflow::sim::scene::Scene;
 
-/// A headless App with `scene` loaded, optionally at about `particles` particles.
-pub fn app_with(scene: &str, particles: Option<usize>, edit: impl FnOnce(&mut Scene)) -> App {
-    let mut s = Scene::load(scene).expect("built-in scene");
+/// A built-in scene, optionally at about `particles` particles, edited and checked.
+pub fn scene(name: &str, particles: Option<usize>, edit: impl FnOnce(&mut Scene)) -> Scene {
+    let mut s = builtin(name).expect("built-in scene");
     if let Some(n) = particles {
         s.set_particle_count(n).unwrap();
     }
     edit(&mut s);
     s.validate().unwrap();
+    s
+}
+
+/// A headless App with `scene` loaded.
+pub fn app_for(scene: &Scene) -> App {
     let mut app = create_app();
-    load_scene(app.world_mut(), &s);
+    load_scene(app.world_mut(), scene);
     app
+}
+
+/// A headless App with a built-in scene loaded, optionally at about `particles` particles.
+pub fn app_with(name: &str, particles: Option<usize>, edit: impl FnOnce(&mut Scene)) -> App {
+    app_for(&scene(name, particles, edit))
 }
 
 /// Steps until `seconds` of simulated time are covered.
@@ -45,13 +56,10 @@ pub fn assert_healthy(s: &Summary, what: &str) {
     assert!(s.stats.kinetic_energy.is_finite(), "{what}: kinetic energy {}", s.stats.kinetic_energy);
 }
 
-/// The pour scene through the maze `config` describes, keeping `particles` live.
-pub fn pour_app(config: MazeConfig, particles: usize) -> App {
-    let config = MazeConfig { particles, ..config };
-    let mut app = create_app();
-    let scene = pour_scene(&Maze::generate(&config.settings()), particles);
-    load_scene(app.world_mut(), &scene);
-    app.insert_resource(config);
+/// The pour scene through the maze `settings` describe, keeping `particles` live.
+pub fn pour_app(settings: MazeSettings, particles: usize) -> App {
+    let mut app = app_for(&pour_scene(&Maze::generate(&settings), particles));
+    app.insert_resource(MazeConfig(settings));
     app
 }
 

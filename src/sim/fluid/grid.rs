@@ -7,7 +7,7 @@
 //! neighbour (it merely shares a border cell). The build is O(N + cells) into flat arrays, with
 //! no per-cell allocation.
 
-use super::geom::Aabb;
+use crate::sim::geom::Aabb;
 use glam::Vec2;
 use std::ops::Range;
 

@@ -1,8 +1,8 @@
 //! Whole-fluid measurements: density error, speed, energy, escapes and non-finite state.
 
 use super::particles::ParticleStore;
-use super::walls::WallSet;
 use super::wcsph::SphParams;
+use crate::sim::walls::WallSet;
 use serde::Serialize;
 
 /// A snapshot of the fluid's health.

@@ -1,9 +1,9 @@
 //! Emitters and sinks: where particles enter and leave a scene, always counted.
 
-use super::geom::Aabb;
-use super::particles::ParticleStore;
-use super::scene::Emitter;
-use super::walls::WallSet;
+use super::{Emitter, Scene};
+use crate::sim::fluid::particles::ParticleStore;
+use crate::sim::geom::Aabb;
+use crate::sim::walls::WallSet;
 use glam::Vec2;
 
 /// Fraction of the spacing an emitted particle keeps from every other.
@@ -73,6 +73,77 @@ pub fn drain(store: &mut ParticleStore, sinks: &[Aabb]) -> usize {
         return 0;
     }
     store.remove_where(|p| sinks.iter().any(|s| s.contains(p)))
+}
+
+/// How far back the flow rate looks (s).
+const FLOW_MEMORY: f32 = 1.0;
+
+/// A scene's emitters and sinks with their running state, and the count of every particle that
+/// entered or left, so the live count is always `emitted − drained − erased` plus the fill.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Sources {
+    /// Emitters with their running state.
+    pub emitters: Vec<EmitterState>,
+    /// Drain rectangles.
+    pub sinks: Vec<Aabb>,
+    /// Particles added by emitters and the pointer so far.
+    pub emitted: u64,
+    /// Particles removed by sinks so far.
+    pub drained: u64,
+    /// Particles removed by the pointer's eraser so far.
+    pub erased: u64,
+    /// Simulated time of the first drain (s).
+    pub first_drain: Option<f64>,
+    /// Particles drained per second, averaged over about the last second (1/s).
+    pub flow_rate: f32,
+}
+
+impl Sources {
+    /// The sources `scene` describes, with nothing counted yet.
+    pub fn new(scene: &Scene) -> Self {
+        Self {
+            emitters: scene.emitters.iter().cloned().map(EmitterState::new).collect(),
+            sinks: scene.sinks.iter().map(|s| s.area).collect(),
+            ..Self::default()
+        }
+    }
+
+    /// Runs the sinks, then the emitters, for a step of `dt` seconds ending a run at `now`
+    /// simulated seconds, placing particles at `spacing` among `walls`.
+    pub fn run(&mut self, dt: f32, now: f64, spacing: f32, store: &mut ParticleStore, walls: &WallSet) {
+        let drained = drain(store, &self.sinks) as u64;
+        self.drained += drained;
+        if drained > 0 && self.first_drain.is_none() {
+            self.first_drain = Some(now);
+        }
+        if dt > 0.0 {
+            // An exponential average with a one-second memory.
+            let blend = (dt / FLOW_MEMORY).min(1.0);
+            self.flow_rate += (drained as f32 / dt - self.flow_rate) * blend;
+        }
+        for e in &mut self.emitters {
+            self.emitted += e.emit(dt, spacing, store, walls) as u64;
+        }
+    }
+
+    /// Moves the sources to where `scene` puts them (a regenerated maze's entry and exit): each
+    /// emitter keeps its rate, velocity, cap and running state, and the counts go on. A scene
+    /// with a different number of emitters replaces them.
+    pub fn relayout(&mut self, scene: &Scene) {
+        if scene.emitters.len() == self.emitters.len() {
+            for (state, new) in self.emitters.iter_mut().zip(&scene.emitters) {
+                state.emitter.area = new.area;
+            }
+        } else {
+            self.emitters = scene.emitters.iter().cloned().map(EmitterState::new).collect();
+        }
+        self.sinks = scene.sinks.iter().map(|s| s.area).collect();
+    }
+
+    /// Restarts every count (the water was reset).
+    pub fn reset_counts(&mut self) {
+        (self.emitted, self.drained, self.erased, self.first_drain, self.flow_rate) = (0, 0, 0, None, 0.0);
+    }
 }
 
 #[cfg(test)]

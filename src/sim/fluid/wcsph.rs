@@ -1,57 +1,32 @@
 //! Weakly compressible SPH as the seed lays it out: density (self term included), Tait
 //! pressure clamped at 0, symmetric pressure force, viscosity-kernel viscosity, colour-field
 //! surface tension, then symplectic Euler ("leap-frog" in the seed). Two departures, both
-//! measured on the dam break (see the README's accuracy section):
+//! measured on the dam break (`docs/design.md`):
 //!
 //! - The pressure force is the seed's equation −Σ m_i m_j (p_i/ρ_i² + p_j/ρ_j²) ∇W rather than
 //!   its pseudocode line 9, −V_i V_j (P_i + P_j)/2 ∇W: with the ½ the pressure gradient comes out
 //!   at half its value (Σ_j V_j P_i ∇W ≈ 0), so a tank at rest would carry twice ρ₀ g d.
 //! - Its ∇W is the gradient of the density kernel (poly6), not the spiky kernel. Only then is the
 //!   force the exact gradient of the fluid's compression energy Σ m e(ρ_i): with the seed's mix
-//!   the scheme creates energy, and at low viscosity a dam break boils (kinetic energy 9× the
-//!   potential energy released, particles at 45 m/s). Coincident particles, where every kernel
-//!   gradient vanishes, are pushed apart along the spiky gradient's finite limit instead.
+//!   the scheme creates energy, and at low viscosity a dam break boils. Coincident particles,
+//!   where every kernel gradient vanishes, are pushed apart along the spiky gradient's finite
+//!   limit instead.
 //!
 //! Walls take part as fluid at rest filling the space behind them (their kernel share comes
-//! from [`crate::sim::walls::WallSet::boundary_terms`]): they lend density, push back with the
-//! particle's pressure and, through the viscosity term, hold the fluid with a no-slip drag.
-//! Swept collision stays the hard guarantee that nothing crosses them.
+//! from [`WallSet::boundary_terms`]): they lend density, push back with the particle's pressure
+//! and, through the viscosity term, hold the fluid with a no-slip drag. Swept collision stays
+//! the hard guarantee that nothing crosses them.
 //!
-//! Each pass is a chunk kernel (`*_chunk`) over a contiguous slot range, so a single thread,
-//! rayon or Bevy's task pool can drive it with the same per-particle arithmetic and order: the
-//! parallel result is identical to the single-threaded one, bit for bit.
+//! Each pass is a chunk kernel (`*_chunk`) over a contiguous slot range, so one thread, rayon
+//! or Bevy's task pool can drive it with the same per-particle arithmetic and order.
 
 use super::grid::SpatialHash;
 use super::kernels::{COINCIDENT_FRACTION, Kernels};
 use super::particles::ParticleStore;
-use super::walls::WallSet;
+use super::threads::{CHUNK, Threads, for_chunks2, map_chunks};
+use crate::sim::walls::WallSet;
 use glam::Vec2;
 use rayon::prelude::*;
-
-/// Particles per parallel work item: large enough to amortise scheduling, small enough to balance.
-pub const CHUNK: usize = 256;
-
-/// Threads a pass runs on.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum Threads {
-    /// One thread, in slot order.
-    Single,
-    /// rayon's global pool.
-    #[default]
-    Rayon,
-}
-
-impl Threads {
-    /// Runs `f`, whose passes use these threads, on one of the pool's threads. A pass started
-    /// from outside the pool hands its work over and sleeps until it is done; with a dozen
-    /// passes a substep, those hand-overs cost 15 % of a 5k-particle PBF run on two cores.
-    pub fn run<R: Send>(self, f: impl FnOnce() -> R + Send) -> R {
-        match self {
-            Threads::Single => f(),
-            Threads::Rayon => rayon::scope(|_| f()),
-        }
-    }
-}
 
 /// Physical parameters of a WCSPH step, in SI units.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -123,15 +98,6 @@ impl SphParams {
     }
 }
 
-/// Runs `f(first_slot, chunk)` over chunks of `a` and returns the results in chunk order, so
-/// anything summed from them is summed in the same order on any number of threads.
-pub fn map_chunks<A: Send, R: Send>(threads: Threads, a: &mut [A], f: impl Fn(usize, &mut [A]) -> R + Sync) -> Vec<R> {
-    match threads {
-        Threads::Single => a.chunks_mut(CHUNK).enumerate().map(|(c, a)| f(c * CHUNK, a)).collect(),
-        Threads::Rayon => a.par_chunks_mut(CHUNK).enumerate().map(|(c, a)| f(c * CHUNK, a)).collect(),
-    }
-}
-
 /// What the force pass measures on the way: the pressure-gradient moment over interior
 /// particles (compressed, no wall within h) and the extremes the time-step bound needs.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -164,24 +130,6 @@ impl ForceReport {
             max_speed: self.max_speed.max(other.max_speed),
             max_accel: self.max_accel.max(other.max_accel),
             max_density: self.max_density.max(other.max_density),
-        }
-    }
-}
-
-/// Runs `f(first_slot, a_chunk, b_chunk)` over matching chunks of two equal-length slices.
-pub fn for_chunks2<A: Send, B: Send>(
-    threads: Threads,
-    a: &mut [A],
-    b: &mut [B],
-    f: impl Fn(usize, &mut [A], &mut [B]) + Sync,
-) {
-    debug_assert_eq!(a.len(), b.len());
-    match threads {
-        Threads::Single => {
-            a.chunks_mut(CHUNK).zip(b.chunks_mut(CHUNK)).enumerate().for_each(|(c, (a, b))| f(c * CHUNK, a, b))
-        }
-        Threads::Rayon => {
-            a.par_chunks_mut(CHUNK).zip(b.par_chunks_mut(CHUNK)).enumerate().for_each(|(c, (a, b))| f(c * CHUNK, a, b))
         }
     }
 }

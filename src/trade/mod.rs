@@ -1,14 +1,18 @@
 //! `mazeflow trade`: the speed/accuracy sweep. Each configuration runs the Martin & Moyce dam
-//! break to T = 3 on the core driver (no Bevy around it) and is scored by cost (wall seconds)
-//! against error (surge-front error and mean density error); the non-dominated runs form the
-//! Pareto front. Results go to a CSV and a PNG plot.
+//! break to T = 3 on the core driver, whose stages are the ones the demo's systems run
+//! (`tests/pipeline.rs`), and is scored by cost (wall seconds) against error (surge-front error
+//! and mean density error); the non-dominated runs form the Pareto front. Results go to a CSV
+//! and a PNG plot ([`plot`]).
 
-use crate::sim::Simulation;
-use crate::sim::pbf::PbfParams;
+pub mod plot;
+
+use crate::sim::catalog::builtin;
+use crate::sim::fluid::Fluid;
+use crate::sim::fluid::stats::FluidStats;
+use crate::sim::physics::{Physics, SolverKind};
 use crate::sim::reference::martin_moyce;
-use crate::sim::scene::{Scene, SolverKind};
-use crate::sim::stats::FluidStats;
-use plotters::prelude::*;
+use crate::sim::scene::Scene;
+use crate::sim::simulation::Simulation;
 use std::io::Write;
 use std::path::Path;
 use std::time::Instant;
@@ -50,13 +54,11 @@ impl TradeConfig {
 
     /// The dam-break scene this configuration runs.
     pub fn scene(&self) -> Result<Scene, String> {
-        let mut scene = Scene::load("dam-break").map_err(|e| e.to_string())?;
+        let mut scene = builtin("dam-break").map_err(|e| e.to_string())?;
         scene.set_particle_count(self.particles).map_err(|e| e.to_string())?;
-        scene.solver.kind = self.solver;
-        scene.solver.k_gas = self.k_gas;
-        scene.solver.iterations = self.iterations;
-        scene.solver.max_dt = self.max_dt;
-        scene.solver.xsph = self.xsph;
+        let p = &mut scene.physics;
+        (p.solver, p.k_gas, p.iterations, p.max_dt, p.xsph) =
+            (self.solver, self.k_gas, self.iterations, self.max_dt, self.xsph);
         scene.validate().map_err(|e| e.to_string())?;
         Ok(scene)
     }
@@ -98,7 +100,7 @@ impl TradeRow {
 /// WCSPH's viscosity slows it as the experiment's floor did.
 pub fn default_configs(particles: &[usize]) -> Vec<TradeConfig> {
     let mut out = Vec::new();
-    let xsph = PbfParams::default().xsph;
+    let xsph = Physics::default().xsph;
     for &n in particles {
         for k_gas in [5.7e4, 1.9e5, 5.7e5] {
             let max_dt = 1.0 / 120.0;
@@ -120,11 +122,11 @@ pub fn default_configs(particles: &[usize]) -> Vec<TradeConfig> {
 pub fn run(config: &TradeConfig) -> Result<TradeRow, String> {
     let scene = config.scene()?;
     let a = scene.fluid.first().map_or(1.0, |b| f64::from(b.max.x - b.min.x));
-    let g = f64::from(scene.gravity.length());
+    let g = f64::from(scene.physics.gravity.length());
     let t_of = |tt: f64| tt * (a / (2.0 * g)).sqrt();
     let end = t_of(3.0);
-    let mut sim = Simulation::from_scene(&scene);
-    let front = |sim: &Simulation| f64::from(sim.store.pos.iter().map(|p| p.x).fold(f32::MIN, f32::max));
+    let mut sim = Simulation::from_scene(&scene).fluid;
+    let front = |sim: &Fluid| f64::from(sim.store.pos.iter().map(|p| p.x).fold(f32::MIN, f32::max));
     let mut fronts = [None; 4];
     let (mut t, mut prev) = (0.0f64, (0.0f64, front(&sim)));
     let (mut err_sum, mut frames, mut max_err) = (0.0f64, 0u32, 0.0f64);
@@ -147,7 +149,7 @@ pub fn run(config: &TradeConfig) -> Result<TradeRow, String> {
             }
         }
         prev = now;
-        stats = FluidStats::measure(&sim.store, &sim.walls, &sim.params);
+        stats = sim.stats();
         err_sum += f64::from(stats.mean_density_error);
         max_err = max_err.max(f64::from(stats.max_density_error));
         frames += 1;
@@ -195,10 +197,7 @@ pub fn write_csv(rows: &[TradeRow], path: &Path) -> std::io::Result<()> {
     )?;
     for r in rows {
         let c = &r.config;
-        let solver = match c.solver {
-            SolverKind::Wcsph => "wcsph",
-            SolverKind::Pbf => "pbf",
-        };
+        let solver = c.solver;
         let e = r.front_errors;
         writeln!(
             out,
@@ -224,75 +223,10 @@ pub fn write_csv(rows: &[TradeRow], path: &Path) -> std::io::Result<()> {
     out.flush()
 }
 
-/// Plots cost against each error, solvers in two colours, the Pareto front ringed, into a PNG.
-pub fn plot_png(rows: &[TradeRow], path: &Path) -> Result<(), String> {
-    let (w, h) = (1200u32, 520u32);
-    let mut buf = vec![0u8; (w * h * 3) as usize];
-    plotters::style::register_font("sans-serif", FontStyle::Normal, epaint_default_fonts::UBUNTU_LIGHT)
-        .map_err(|_| "cannot load the plot font".to_string())?;
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
-        let panels = root.split_evenly((1, 2));
-        let cost = |r: &TradeRow| r.wall_seconds.max(1e-3);
-        let (lo, hi) = rows.iter().map(cost).fold((f64::MAX, f64::MIN), |(a, b), c| (a.min(c), b.max(c)));
-        let (lo, hi) = if lo <= hi { (lo * 0.8, hi * 1.25) } else { (0.01, 10.0) };
-        type Metric = fn(&TradeRow) -> f64;
-        let metrics: [(&str, Metric); 2] = [
-            ("max surge-front error vs Martin & Moyce (%)", |r| 100.0 * r.front_error()),
-            ("mean density error (%)", |r| 100.0 * r.mean_density_error),
-        ];
-        for (panel, (name, metric)) in panels.iter().zip(metrics) {
-            let top = rows.iter().map(metric).filter(|v| v.is_finite()).fold(1.0f64, f64::max) * 1.1;
-            let mut chart = ChartBuilder::on(panel)
-                .caption(name, ("sans-serif", 20))
-                .margin(12)
-                .x_label_area_size(40)
-                .y_label_area_size(50)
-                .build_cartesian_2d((lo..hi).log_scale(), 0.0..top)
-                .map_err(|e| e.to_string())?;
-            chart
-                .configure_mesh()
-                .x_desc("wall seconds to T = 3 (log)")
-                .y_desc(name.split(" (").next().unwrap_or(name))
-                .label_style(("sans-serif", 14))
-                .draw()
-                .map_err(|e| e.to_string())?;
-            for (solver, color) in [(SolverKind::Wcsph, RED), (SolverKind::Pbf, BLUE)] {
-                let pts: Vec<(f64, f64)> =
-                    rows.iter().filter(|r| r.config.solver == solver).map(|r| (cost(r), metric(r).min(top))).collect();
-                let label = if solver == SolverKind::Wcsph { "WCSPH" } else { "PBF" };
-                chart
-                    .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))
-                    .map_err(|e| e.to_string())?
-                    .label(label)
-                    .legend(move |(x, y)| Circle::new((x, y), 4, color.filled()));
-            }
-            let mut front: Vec<(f64, f64)> =
-                rows.iter().filter(|r| r.pareto).map(|r| (cost(r), metric(r).min(top))).collect();
-            front.sort_by(|a, b| a.0.total_cmp(&b.0));
-            chart
-                .draw_series(front.iter().map(|&p| Circle::new(p, 8, BLACK.stroke_width(2))))
-                .map_err(|e| e.to_string())?
-                .label("Pareto front")
-                .legend(|(x, y)| Circle::new((x, y), 6, BLACK.stroke_width(2)));
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 14))
-                .draw()
-                .map_err(|e| e.to_string())?;
-        }
-        root.present().map_err(|e| e.to_string())?;
-    }
-    image::save_buffer(path, &buf, w, h, image::ColorType::Rgb8).map_err(|e| e.to_string())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::scene::{Preset, SolverSettings};
+    use crate::sim::physics::Preset;
 
     fn row(cost: f64, front: f64, density: f64, escaped: usize) -> TradeRow {
         TradeRow {
@@ -336,10 +270,10 @@ mod tests {
     fn the_balanced_preset_holds_the_8k_dam_break_to_the_target() {
         // Issue 5's target, its accuracy half (the time is the benchmark's): front within 5 %
         // of Martin & Moyce at every scored T, mean density error at most 3 %, nothing lost.
-        let mut s = SolverSettings::default();
+        let mut s = Physics::default();
         Preset::Balanced.apply(&mut s);
         let (k_gas, iterations, max_dt, xsph) = (s.k_gas, s.iterations, s.max_dt, s.xsph);
-        let r = run(&TradeConfig { solver: s.kind, particles: 8000, k_gas, iterations, max_dt, xsph }).unwrap();
+        let r = run(&TradeConfig { solver: s.solver, particles: 8000, k_gas, iterations, max_dt, xsph }).unwrap();
         assert!(r.front_error() <= 0.05, "fronts {:?}", r.front_errors);
         assert!(r.mean_density_error <= 0.03, "mean density error {}", r.mean_density_error);
         assert_eq!(r.escaped, 0);

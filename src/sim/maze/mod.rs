@@ -6,20 +6,19 @@
 //! Reproducible on every machine: a `u64` seed, ChaCha8, integer comparisons and a fixed wall
 //! order. Rows count from the top (row 0) and columns from the left.
 
-use super::geom::Aabb;
-use super::scene::{Emitter, Scene, Sink, SolverKind, SolverSettings};
-use glam::Vec2;
+pub mod layout;
+pub mod stats;
+
+use crate::sim::settings::{ANY, Choice, choice_setting, settings};
 use rand::{Rng, RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use std::collections::VecDeque;
 use std::fmt;
 
-/// Smallest and largest grid side, in cells.
-pub const SIZE_RANGE: std::ops::RangeInclusive<u32> = 2..=200;
-
 /// How the inner walls are chosen.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize)]
+#[cfg_attr(feature = "app", derive(bevy::reflect::Reflect, clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum MazeAlgorithm {
     /// The seed's: each inner wall is left out when a draw falls below the threshold.
@@ -32,72 +31,52 @@ pub enum MazeAlgorithm {
     Kruskal,
 }
 
-impl MazeAlgorithm {
-    /// Every algorithm, by name.
-    pub const ALL: [(&'static str, MazeAlgorithm); 3] =
-        [("threshold", Self::Threshold), ("backtracker", Self::Backtracker), ("kruskal", Self::Kruskal)];
+impl Choice for MazeAlgorithm {
+    const ALL: &'static [Self] = &[Self::Threshold, Self::Backtracker, Self::Kruskal];
 
-    /// The algorithm called `name`, or a one-line error.
-    pub fn parse(name: &str) -> Result<Self, String> {
-        Self::ALL.iter().find(|(n, _)| *n == name).map(|(_, a)| *a).ok_or_else(|| {
-            let names: Vec<&str> = Self::ALL.iter().map(|(n, _)| *n).collect();
-            format!("unknown maze algorithm '{name}' (expected one of {})", names.join(", "))
-        })
+    fn name(self) -> &'static str {
+        match self {
+            Self::Threshold => "threshold",
+            Self::Backtracker => "backtracker",
+            Self::Kruskal => "kruskal",
+        }
     }
 }
 
-/// What to generate.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct MazeSettings {
-    /// How inner walls are chosen. Default: threshold.
-    pub algorithm: MazeAlgorithm,
-    /// Cells across (2..=200). Default: 12.
-    pub width: u32,
-    /// Cells down (2..=200). Default: 12.
-    pub height: u32,
-    /// Chance (0..=1) that an inner wall is left out (opened). Default: 0.35.
-    pub threshold: f32,
-    /// Added to the threshold of horizontal walls to encourage down-flow (−1..=1). Default: 0.15.
-    pub bias: f32,
-    /// Random seed. Default: 1.
-    pub seed: u64,
-    /// Remove the fewest walls needed to join entry and exit. Default: true.
-    pub guarantee_path: bool,
-}
+choice_setting!(MazeAlgorithm);
 
-impl Default for MazeSettings {
-    fn default() -> Self {
-        Self {
-            algorithm: MazeAlgorithm::Threshold,
-            width: 12,
-            height: 12,
-            threshold: 0.35,
-            bias: 0.15,
-            seed: 1,
-            guarantee_path: true,
-        }
+settings! {
+    /// What to generate: the command line's maze flags and the panel's maze section.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    #[cfg_attr(feature = "app", derive(bevy::reflect::Reflect))]
+    pub struct MazeSettings / MazeBounds, section "maze" {
+        /// How inner walls are chosen.
+        pub algorithm: MazeAlgorithm = MazeAlgorithm::Threshold, bounds ANY;
+        /// Cells across.
+        pub width: u32 = 12, bounds 2..=200;
+        /// Cells down.
+        pub height: u32 = 12, bounds 2..=200;
+        /// Chance that an inner wall is left out (opened).
+        pub threshold: f32 = 0.35, bounds 0.0..=1.0;
+        /// Added to the threshold of horizontal walls to encourage down-flow.
+        pub bias: f32 = 0.15, bounds -1.0..=1.0;
+        /// Random seed.
+        pub seed: u64 = 1, bounds 0..=(u32::MAX as u64);
+        /// Remove the fewest walls needed to join entry and exit.
+        pub guarantee_path: bool = true, bounds ANY;
     }
 }
 
 impl MazeSettings {
-    /// Checks every value; the message names the first bad one.
+    /// Checks every value against its bounds; the message names the first that is not.
     pub fn validate(&self) -> Result<(), String> {
-        for (name, v) in [("width", self.width), ("height", self.height)] {
-            if !SIZE_RANGE.contains(&v) {
-                return Err(format!(
-                    "maze {name} must be within {}..={}, got {v}",
-                    SIZE_RANGE.start(),
-                    SIZE_RANGE.end()
-                ));
-            }
-        }
-        if !(0.0..=1.0).contains(&self.threshold) {
-            return Err(format!("maze threshold must be within 0..=1, got {}", self.threshold));
-        }
-        if !(-1.0..=1.0).contains(&self.bias) {
-            return Err(format!("maze bias must be within -1..=1, got {}", self.bias));
-        }
-        Ok(())
+        self.check_bounds()
+    }
+
+    /// These settings brought into their bounds (a NaN: the default); what [`Self::validate`]
+    /// accepts comes back unchanged.
+    pub fn clamped(&self) -> Self {
+        self.clamp_bounds()
     }
 }
 
@@ -140,8 +119,9 @@ fn below(rng: &mut ChaCha8Rng, bound: u64) -> bool {
 }
 
 impl Maze {
-    /// A maze by `settings` (which must validate).
+    /// A maze by `settings`, brought into their bounds first.
     pub fn generate(settings: &MazeSettings) -> Self {
+        let settings = &settings.clamped();
         let (w, h) = (settings.width as usize, settings.height as usize);
         let mut rng = ChaCha8Rng::seed_from_u64(settings.seed);
         let entry = rng.random_range(0..w);
@@ -299,67 +279,6 @@ impl Maze {
         }
     }
 
-    /// Open neighbours of a cell.
-    fn passages(&self, cell: usize) -> impl Iterator<Item = usize> + '_ {
-        self.around(cell).filter(|&(e, _)| !self.has(e)).map(|(_, n)| n)
-    }
-
-    /// Statistics of the maze as water sees it.
-    pub fn stats(&self) -> MazeStats {
-        let n = self.width * self.height;
-        let (start, goal) = (self.entry, (self.height - 1) * self.width + self.exit);
-        // Breadth-first search from the entry through open passages.
-        let mut dist = vec![usize::MAX; n];
-        let mut parent = vec![usize::MAX; n];
-        let mut queue = VecDeque::from([start]);
-        dist[start] = 0;
-        while let Some(cell) = queue.pop_front() {
-            for next in self.passages(cell) {
-                if dist[next] == usize::MAX {
-                    dist[next] = dist[cell] + 1;
-                    parent[next] = cell;
-                    queue.push_back(next);
-                }
-            }
-        }
-        let reachable = dist.iter().filter(|&&d| d != usize::MAX).count();
-        let solvable = dist[goal] != usize::MAX;
-        let (path_cells, uphill) = if solvable {
-            let mut uphill = 0;
-            let mut cell = goal;
-            while cell != start {
-                let prev = parent[cell];
-                uphill += usize::from(cell / self.width < prev / self.width);
-                cell = prev;
-            }
-            (dist[goal] + 1, uphill)
-        } else {
-            (0, 0)
-        };
-        // Openings per cell: inner passages plus the entry and exit in the border.
-        let openings =
-            |cell: usize| self.passages(cell).count() + usize::from(cell == start) + usize::from(cell == goal);
-        let dead_ends = (0..n).filter(|&c| openings(c) == 1).count();
-        let open: Vec<Edge> = self.inner_edges().into_iter().filter(|&e| !self.has(e)).collect();
-        let passages = open.len();
-        let mut sets = DisjointSets::new(n);
-        for &e in &open {
-            let (a, b) = self.sides(e);
-            sets.union(a, b);
-        }
-        let components = (0..n).filter(|&c| sets.find(c) == c).count();
-        MazeStats {
-            solvable,
-            path_length: path_cells,
-            tortuosity: if solvable { path_cells as f32 / self.height as f32 } else { 0.0 },
-            uphill_steps: uphill,
-            dead_ends_percent: 100.0 * dead_ends as f32 / n as f32,
-            reachable_percent: 100.0 * reachable as f32 / n as f32,
-            // The cycle count of the passage graph: E − V + C.
-            loops: passages + components - n,
-        }
-    }
-
     /// A 64-bit FNV-1a hash of the layout: pins the generator's output in tests.
     pub fn layout_hash(&self) -> u64 {
         let mut h: u64 = 0xcbf2_9ce4_8422_2325;
@@ -373,153 +292,6 @@ impl Maze {
         }
         h
     }
-}
-
-/// Where a maze sits in the world (m, y up).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct MazeLayout {
-    /// Edge of a cell (m).
-    pub cell_size: f32,
-    /// Thickness of every wall (m): at least the kernel support, so no pressure reaches through.
-    pub wall_thickness: f32,
-    /// World position of the top-left corner of cell (0, 0) (m).
-    pub origin: Vec2,
-}
-
-/// Particles the pour scene keeps live unless asked otherwise.
-pub const POUR_PARTICLES: usize = 3000;
-
-/// How many live particles the pour scene may be asked for.
-pub const POUR_PARTICLE_RANGE: std::ops::RangeInclusive<usize> = 1..=200_000;
-
-/// Cell edge of the pour scene (m).
-pub const POUR_CELL: f32 = 0.25;
-/// Particle spacing of the pour scene (m); h = 2 dx equals the wall thickness.
-pub const POUR_SPACING: f32 = 0.025;
-/// Free space above the maze for the emitter, and below it for the sink (m).
-const POUR_TOP: f32 = 0.75;
-const POUR_BOTTOM: f32 = 0.5;
-
-impl MazeLayout {
-    /// The pour scene's layout for a maze: the maze centred in its domain with room above and
-    /// below (see [`pour_scene`]).
-    pub fn pour(maze: &Maze) -> Self {
-        // Half a thickness in from the domain's side: the frame sits flush against it, leaving no
-        // gap for overflowing water to run down beside the maze.
-        let t = 2.0 * POUR_SPACING;
-        Self {
-            cell_size: POUR_CELL,
-            wall_thickness: t,
-            origin: Vec2::new(t / 2.0, POUR_BOTTOM + maze.height as f32 * POUR_CELL),
-        }
-    }
-
-    /// The world rectangle of cell (col, row).
-    pub fn cell(&self, col: usize, row: usize) -> Aabb {
-        let c = self.cell_size;
-        let min = self.origin + Vec2::new(col as f32 * c, -((row + 1) as f32) * c);
-        Aabb { min, max: min + Vec2::splat(c) }
-    }
-}
-
-impl Maze {
-    /// Every wall as rectangles laid out by `layout`, disjoint so the fluid's wall share counts
-    /// each bit of wall once: a square at every grid point a wall touches, and each wall as the
-    /// segment between its two joint squares.
-    pub fn wall_rects(&self, layout: &MazeLayout) -> Vec<Aabb> {
-        let (w, h) = (self.width, self.height);
-        let half = Vec2::splat(layout.wall_thickness / 2.0);
-        let corner = |col: usize, row: usize| layout.origin + Vec2::new(col as f32, -(row as f32)) * layout.cell_size;
-        let h_wall = |col: usize, row: usize| col < w && self.horizontal[row * w + col];
-        let v_wall = |col: usize, row: usize| row < h && self.vertical[row * (w + 1) + col];
-        let mut rects = Vec::new();
-        for row in 0..=h {
-            for col in 0..=w {
-                let touched = h_wall(col, row)
-                    || (col > 0 && h_wall(col - 1, row))
-                    || v_wall(col, row)
-                    || (row > 0 && v_wall(col, row - 1));
-                if touched {
-                    rects.push(Aabb::from_corners(corner(col, row) - half, corner(col, row) + half));
-                }
-            }
-        }
-        for row in 0..=h {
-            for col in (0..w).filter(|&c| h_wall(c, row)) {
-                let (a, b) = (corner(col, row), corner(col + 1, row));
-                rects.push(Aabb::from_corners(
-                    Vec2::new(a.x + half.x, a.y - half.y),
-                    Vec2::new(b.x - half.x, b.y + half.y),
-                ));
-            }
-        }
-        for row in 0..h {
-            for col in (0..=w).filter(|&c| v_wall(c, row)) {
-                let (a, b) = (corner(col, row), corner(col, row + 1));
-                rects.push(Aabb::from_corners(
-                    Vec2::new(a.x - half.x, a.y - half.y),
-                    Vec2::new(b.x + half.x, b.y + half.y),
-                ));
-            }
-        }
-        rects
-    }
-}
-
-/// The pour scene: water poured from above the entry, winding down the maze, drained below
-/// the exit and poured in again, so about `particles` particles stay live.
-pub fn pour_scene(maze: &Maze, particles: usize) -> Scene {
-    let layout = MazeLayout::pour(maze);
-    let t = layout.wall_thickness;
-    // The same float operations as the right frame wall's outer edge, so it ends exactly here.
-    let width = layout.origin.x + maze.width as f32 * layout.cell_size + t / 2.0;
-    let height = POUR_BOTTOM + maze.height as f32 * layout.cell_size + POUR_TOP;
-    let domain = Aabb { min: Vec2::ZERO, max: Vec2::new(width, height) };
-    let entry = layout.cell(maze.entry, 0);
-    let top = layout.origin.y;
-    let emitter = Aabb {
-        min: Vec2::new(entry.min.x + t, top + 0.25),
-        max: Vec2::new(entry.max.x - t, top + 0.25 + 2.0 * POUR_SPACING),
-    };
-    Scene {
-        name: "maze".into(),
-        domain,
-        gravity: Vec2::new(0.0, -9.81),
-        spacing: POUR_SPACING,
-        fluid: vec![],
-        walls: maze.wall_rects(&layout),
-        // Fast enough that each frame's rows clear the emitter for the next: at 2.5 m/s a row
-        // moves 1.7 spacings per frame.
-        emitters: vec![Emitter {
-            area: emitter,
-            rate: 600.0,
-            velocity: Vec2::new(0.0, -2.5),
-            max_live: Some(particles),
-        }],
-        sinks: vec![Sink { area: Aabb { min: Vec2::ZERO, max: Vec2::new(width, 0.2) } }],
-        // PBF: its long steps keep a few thousand particles real-time in the demo.
-        solver: SolverSettings { kind: SolverKind::Pbf, k_gas: 3.0e5, viscosity: 5.0, ..SolverSettings::default() },
-        preset: None,
-    }
-}
-
-/// What the water faces in a maze.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct MazeStats {
-    /// Whether the exit can be reached from the entry.
-    pub solvable: bool,
-    /// Cells on the shortest entry-to-exit path (0 when unsolvable).
-    pub path_length: usize,
-    /// Path length over height (1 for a straight drop).
-    pub tortuosity: f32,
-    /// Upward moves along that path, where gravity-driven water has to pool and rise.
-    pub uphill_steps: usize,
-    /// Cells with a single opening (%).
-    pub dead_ends_percent: f32,
-    /// Cells reachable from the entry (%).
-    pub reachable_percent: f32,
-    /// Independent cycles in the passage graph (0 for a perfect maze).
-    pub loops: usize,
 }
 
 /// Union-find with path halving and union by size.
@@ -583,7 +355,7 @@ impl fmt::Display for Maze {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     fn settings(algorithm: MazeAlgorithm, seed: u64, threshold: f32) -> MazeSettings {
@@ -591,7 +363,7 @@ mod tests {
     }
 
     /// A maze from ASCII art in the [`Maze`] `Display` format, entry and exit found in the borders.
-    fn from_ascii(art: &str) -> Maze {
+    pub(crate) fn from_ascii(art: &str) -> Maze {
         let lines: Vec<&str> = art.lines().map(str::trim_end).filter(|l| !l.is_empty()).collect();
         let h = lines.len() / 2;
         let w = (lines[0].len() - 1) / 3;
@@ -622,7 +394,8 @@ mod tests {
 
     #[test]
     fn same_settings_give_the_same_maze_and_seeds_differ() {
-        for (name, algorithm) in MazeAlgorithm::ALL {
+        for &algorithm in MazeAlgorithm::ALL {
+            let name = algorithm.name();
             let a = Maze::generate(&settings(algorithm, 42, 0.3));
             let b = Maze::generate(&settings(algorithm, 42, 0.3));
             let c = Maze::generate(&settings(algorithm, 43, 0.3));
@@ -678,80 +451,6 @@ mod tests {
     }
 
     #[test]
-    fn stats_of_hand_made_grids() {
-        // A straight drop down column 0 of a 2 × 3 grid; column 1 is a closed-off pocket.
-        let straight = from_ascii(
-            "
-+  +--+
-|  |  |
-+  +--+
-|  |  |
-+  +--+
-|  |  |
-+  +--+",
-        );
-        let s = straight.stats();
-        assert!(s.solvable);
-        assert_eq!((s.path_length, s.uphill_steps, s.loops), (3, 0, 0));
-        assert_eq!(s.tortuosity, 1.0);
-        assert!((s.reachable_percent - 50.0).abs() < 1e-4);
-        // The three pocket cells have no opening; the path cells have two each: no dead ends.
-        assert_eq!(s.dead_ends_percent, 0.0);
-
-        // A path that has to climb: in at the top of column 0, down to the bottom, across, up
-        // column 1 to the top, across, and down column 2 to the exit.
-        let climb = from_ascii(
-            "
-+  +--+--+
-|  |  |  |
-+  +  +  +
-|  |  |  |
-+  +  +  +
-|     |  |
-+--+--+  +",
-        );
-        let mut climb = climb;
-        // Join columns 1 and 2 at the top row.
-        climb.vertical[2] = false;
-        let s = climb.stats();
-        assert!(s.solvable);
-        assert_eq!(s.path_length, 9);
-        assert_eq!(s.uphill_steps, 2);
-        assert_eq!(s.tortuosity, 3.0);
-        assert_eq!(s.loops, 0);
-        assert_eq!(s.reachable_percent, 100.0);
-
-        // A 2 × 2 grid with every inner wall open has one loop and no dead ends.
-        let open = from_ascii(
-            "
-+  +--+
-|     |
-+  +  +
-|     |
-+--+  +",
-        );
-        let s = open.stats();
-        assert_eq!((s.loops, s.path_length), (1, 3));
-        assert_eq!(s.dead_ends_percent, 0.0);
-
-        // Unsolvable: the exit column is walled off.
-        let blocked = from_ascii(
-            "
-+  +--+
-|  |  |
-+  +--+
-|  |  |
-+--+  +",
-        );
-        let s = blocked.stats();
-        assert!(!s.solvable);
-        assert_eq!((s.path_length, s.uphill_steps), (0, 0));
-        // Entry column: top cell open above and below (2), bottom cell one opening: a dead end;
-        // the exit cell has only its border opening: a dead end too.
-        assert_eq!(s.dead_ends_percent, 50.0);
-    }
-
-    #[test]
     fn bad_settings_are_named() {
         let bad = [
             (MazeSettings { width: 1, ..MazeSettings::default() }, "width"),
@@ -763,37 +462,14 @@ mod tests {
         for (s, needle) in bad {
             let e = s.validate().unwrap_err();
             assert!(e.contains(needle), "{e}");
-        }
-        assert!(MazeAlgorithm::parse("prim").unwrap_err().contains("threshold, backtracker, kruskal"));
-    }
-
-    #[test]
-    fn pour_scene_walls_fit_the_domain_and_the_frame_is_flush() {
-        let maze = Maze::generate(&MazeSettings { width: 6, height: 4, ..MazeSettings::default() });
-        let scene = pour_scene(&maze, 500);
-        scene.validate().unwrap();
-        let left = scene.walls.iter().map(|w| w.min.x).fold(f32::INFINITY, f32::min);
-        let right = scene.walls.iter().map(|w| w.max.x).fold(f32::NEG_INFINITY, f32::max);
-        assert!(
-            (left - scene.domain.min.x).abs() < 1e-6 && (right - scene.domain.max.x).abs() < 1e-5,
-            "{left} {right}"
-        );
-        // Cell (0, 0) is the top-left cell: its top edge is the layout's origin.
-        let layout = MazeLayout::pour(&maze);
-        assert_eq!(layout.cell(0, 0).max.y, layout.origin.y);
-        // Disjoint: no two rectangles share any area (touching edges is fine).
-        let rects = maze.wall_rects(&layout);
-        for (i, a) in rects.iter().enumerate() {
-            for b in &rects[i + 1..] {
-                let overlap = (a.max.min(b.max) - a.min.max(b.min)).max(Vec2::ZERO);
-                assert!(overlap.x * overlap.y < 1e-9, "{a} overlaps {b}");
-            }
+            // Whatever is out of bounds generates as the clamped settings do, never panics.
+            assert_eq!(Maze::generate(&s), Maze::generate(&s.clamped()));
         }
     }
 
     #[test]
     fn largest_grids_generate() {
-        for (_, algorithm) in MazeAlgorithm::ALL {
+        for &algorithm in MazeAlgorithm::ALL {
             let m = Maze::generate(&MazeSettings { algorithm, width: 200, height: 200, ..MazeSettings::default() });
             assert!(m.stats().solvable);
         }

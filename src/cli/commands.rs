@@ -1,0 +1,166 @@
+//! What each command does, once its flags are parsed.
+
+use super::{Cli, Command, Format, MazeArgs, SceneArgs};
+use crate::demo::DemoOptions;
+use crate::headless::{self, RunOptions};
+use crate::sim::catalog::{self, POUR, POUR_PARTICLES, pour_layout, pour_scene};
+use crate::sim::maze::{Maze, MazeSettings};
+use crate::sim::scene::{MAX_PARTICLES, PARTICLE_COUNT, Scene};
+use crate::trade;
+use std::path::Path;
+
+/// Runs the command `cli` asks for.
+pub(super) fn run(cli: Cli) -> Result<(), String> {
+    match cli.command {
+        None => {
+            let d = cli.demo;
+            let opts = DemoOptions {
+                window: d.window,
+                frames: d.frames,
+                screenshot: d.screenshot,
+                view: d.view,
+                hide_panel: d.hide_panel,
+                single_thread: d.single_thread,
+            };
+            crate::demo::run(load(&cli.scene)?, opts)
+        }
+        Some(Command::Headless { scene, seconds, json, dump, single_thread }) => {
+            headless_command(load(&scene)?, seconds, json, dump.as_deref(), single_thread)
+        }
+        Some(Command::Maze { maze, format }) => maze_command(&maze.settings()?, format),
+        Some(Command::Trade { particles, out }) => trade_command(&particles, &out),
+    }
+}
+
+/// The scene the flags describe: by name or path, at about `--particles` particles, with the
+/// preset and then the solver applied, checked.
+fn load(args: &SceneArgs) -> Result<Scene, String> {
+    let mut scene = if args.scene == POUR {
+        maze_scene(&args.maze, args.particles)?
+    } else {
+        let mut scene = catalog::load(&args.scene).map_err(|e| e.to_string())?;
+        if let Some(n) = args.particles {
+            scene.set_particle_count(n).map_err(|e| e.to_string())?;
+        }
+        scene
+    };
+    if let Some(preset) = args.preset {
+        preset.apply(&mut scene.physics);
+        scene.preset = Some(preset);
+    }
+    if let Some(solver) = args.solver {
+        scene.physics.solver = solver;
+    }
+    scene.validate().map_err(|e| e.to_string())?;
+    Ok(scene)
+}
+
+/// The pour scene through the maze the flags describe, keeping about `particles` live (3000).
+fn maze_scene(args: &MazeArgs, particles: Option<usize>) -> Result<Scene, String> {
+    let n = particles.unwrap_or(POUR_PARTICLES);
+    if !PARTICLE_COUNT.contains(&n) {
+        return Err(format!("--particles must be within 1..={MAX_PARTICLES}, got {n}"));
+    }
+    Ok(pour_scene(&Maze::generate(&args.settings()?), n))
+}
+
+/// Runs `scene` for `seconds` and reports on it.
+fn headless_command(
+    scene: Scene,
+    seconds: f64,
+    json: bool,
+    dump: Option<&Path>,
+    single_thread: bool,
+) -> Result<(), String> {
+    eprintln!("mazeflow headless: scene '{}', {seconds} s", scene.name);
+    let opts = RunOptions { scene, seconds, parallel: !single_thread, progress: true };
+    let (app, summary) = headless::run(&opts);
+    if let Some(path) = dump {
+        headless::write_csv(app.world(), path).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    }
+    eprintln!(
+        "{} particles, {:.3} s simulated in {:.2} s ({:.2} M particle-steps/s), {} escaped, {} non-finite",
+        summary.stats.particles,
+        summary.sim_seconds,
+        summary.wall_seconds,
+        summary.particle_steps_per_second / 1e6,
+        summary.stats.escaped,
+        summary.stats.nonfinite
+    );
+    if json {
+        println!("{}", serde_json::to_string(&summary).map_err(|e| e.to_string())?);
+    }
+    Ok(())
+}
+
+/// Prints a maze and its statistics as ASCII art or one JSON object.
+fn maze_command(settings: &MazeSettings, format: Format) -> Result<(), String> {
+    let maze = Maze::generate(settings);
+    let stats = maze.stats();
+    match format {
+        Format::Json => {
+            let layout = pour_layout(&maze);
+            let rows = |walls: &[bool], n: usize| walls.chunks(n).map(<[bool]>::to_vec).collect::<Vec<_>>();
+            let out = serde_json::json!({
+                "width": maze.width,
+                "height": maze.height,
+                "seed": settings.seed,
+                "algorithm": settings.algorithm,
+                "entry": maze.entry,
+                "exit": maze.exit,
+                "horizontal": rows(&maze.horizontal, maze.width),
+                "vertical": rows(&maze.vertical, maze.width + 1),
+                "cell_size": layout.cell_size,
+                "origin": [layout.origin.x, layout.origin.y],
+                "stats": stats,
+            });
+            println!("{out}");
+        }
+        Format::Ascii => {
+            print!("{maze}");
+            println!(
+                "solvable: {}, path {} cells (tortuosity {:.2}), {} uphill steps, {:.1} % dead ends, {:.1} % reachable, {} loops",
+                stats.solvable,
+                stats.path_length,
+                stats.tortuosity,
+                stats.uphill_steps,
+                stats.dead_ends_percent,
+                stats.reachable_percent,
+                stats.loops
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Runs the sweep and writes its CSV and plot into `out`.
+fn trade_command(counts: &[usize], out: &Path) -> Result<(), String> {
+    if !out.is_dir() {
+        return Err(format!("--out must be an existing directory, got '{}'", out.display()));
+    }
+    let configs = trade::default_configs(counts);
+    let mut rows = Vec::with_capacity(configs.len());
+    for (k, config) in configs.iter().enumerate() {
+        let row = trade::run(config)?;
+        eprintln!(
+            "[{}/{}] {:<30} {:>7.2} s wall, front error {:>5.1} %, mean density error {:>5.2} %{}",
+            k + 1,
+            configs.len(),
+            config.label(),
+            row.wall_seconds,
+            100.0 * row.front_error(),
+            100.0 * row.mean_density_error,
+            if row.escaped > 0 { format!(", {} escaped", row.escaped) } else { String::new() }
+        );
+        rows.push(row);
+    }
+    trade::mark_pareto(&mut rows);
+    let (csv, png) = (out.join("trade.csv"), out.join("trade.png"));
+    trade::write_csv(&rows, &csv).map_err(|e| format!("cannot write {}: {e}", csv.display()))?;
+    trade::plot::plot_png(&rows, &png).map_err(|e| format!("cannot write {}: {e}", png.display()))?;
+    for r in rows.iter().filter(|r| r.pareto) {
+        println!("pareto: {}", r.config.label());
+    }
+    println!("wrote {} and {}", csv.display(), png.display());
+    Ok(())
+}

@@ -1,0 +1,249 @@
+//! `FluidPlugin`: the fluid as Bevy resources, stepped by the core's stages as systems.
+//!
+//! Each fixed step, the [`SimulationSystems::Sync`] systems hand the solver the config and the
+//! collider the [`Wall`] entities (only when they changed), then [`SimulationSystems::Substeps`]
+//! runs the [`FluidSubstep`] schedule as many times as the stable bound asks. That schedule holds
+//! one system per [`FluidSystems`] stage, each lending the resources to the core's
+//! [`StageParts::run`]: the code the core driver and the benchmarks run.
+
+use super::SimulationSystems;
+use crate::sim::fluid::grid::SpatialHash;
+use crate::sim::fluid::particles::ParticleStore;
+use crate::sim::fluid::solver::Solver;
+use crate::sim::fluid::stats::FluidStats;
+use crate::sim::fluid::threads::Threads;
+use crate::sim::fluid::timestep::SubstepClock;
+use crate::sim::fluid::{Counters, StageParts};
+use crate::sim::geom::Aabb;
+use crate::sim::physics::Physics;
+use crate::sim::walls::WallSet;
+use bevy::ecs::schedule::{InternedScheduleLabel, ScheduleLabel, SingleThreadedExecutor};
+use bevy::ecs::system::SystemParam;
+use bevy::platform::time::Instant;
+use bevy::prelude::*;
+
+pub use crate::sim::fluid::Stage as FluidSystems;
+
+/// The schedule that holds one substep's stages; the substep loop runs it repeatedly.
+#[derive(ScheduleLabel, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct FluidSubstep;
+
+/// The settings the solver reads, as a scene sets them and the panel edits them (the core's
+/// [`Physics`], unchanged). A value outside its bounds is clamped when the solver takes it, and
+/// the clamped value is written back here.
+#[derive(Resource, Reflect, Clone, Copy, Debug, Default, PartialEq, Deref, DerefMut)]
+#[reflect(Resource)]
+pub struct FluidConfig(pub Physics);
+
+/// The box the fluid lives in (m). Default: 4 × 3 m from the origin.
+#[derive(Resource, Reflect, Clone, Copy, Debug, PartialEq, Deref)]
+#[reflect(Resource)]
+pub struct FluidDomain(pub Aabb);
+
+impl Default for FluidDomain {
+    fn default() -> Self {
+        Self(Aabb { min: Vec2::ZERO, max: Vec2::new(4.0, 3.0) })
+    }
+}
+
+/// A static wall: an axis-aligned rectangle in world metres (zero thickness allowed).
+#[derive(Component, Reflect, Clone, Copy, Debug, PartialEq, Deref)]
+#[reflect(Component)]
+pub struct Wall(pub Aabb);
+
+/// Every particle, packed: the core's structure-of-arrays store.
+#[derive(Resource, Default, Debug, Deref, DerefMut)]
+pub struct Particles(pub ParticleStore);
+
+/// The solver with its running state.
+#[derive(Resource, Debug, Deref, DerefMut)]
+pub struct FluidSolver(pub Solver);
+
+/// The neighbour grid, laid over the domain with cells of h.
+#[derive(Resource, Default, Debug, Deref, DerefMut)]
+pub struct NeighborGrid(pub SpatialHash);
+
+/// The walls and domain as the collision stage sees them; rebuilt only when walls change.
+#[derive(Resource, Debug, Deref)]
+pub struct WallCollider(pub WallSet);
+
+/// The current fixed step's substep clock.
+#[derive(Resource, Default, Debug, Deref, DerefMut)]
+pub struct FluidClock(pub SubstepClock);
+
+/// Threads the passes run on (results are identical either way). Default: rayon's pool.
+#[derive(Resource, Default, Debug, Clone, Copy, Deref, DerefMut)]
+pub struct SimThreads(pub Threads);
+
+/// Running totals of the simulation, and the wall-clock time its substep loop took.
+#[derive(Resource, Default, Debug, Clone, Copy, Deref, DerefMut)]
+pub struct FluidCounters {
+    /// The core's totals.
+    #[deref]
+    pub counts: Counters,
+    /// Wall-clock time spent in the substep loop (s): the simulation's share of each frame.
+    pub wall_seconds: f64,
+}
+
+/// The fluid simulation: its resources, the substep schedule and its stages.
+pub struct FluidPlugin {
+    schedule: InternedScheduleLabel,
+}
+
+impl FluidPlugin {
+    /// The plugin with its fixed-step work in `schedule`.
+    pub fn new(schedule: impl ScheduleLabel) -> Self {
+        Self { schedule: schedule.intern() }
+    }
+}
+
+impl Default for FluidPlugin {
+    fn default() -> Self {
+        Self::new(FixedUpdate)
+    }
+}
+
+impl Plugin for FluidPlugin {
+    fn build(&self, app: &mut App) {
+        let physics = Physics::default();
+        let domain = FluidDomain::default();
+        app.insert_resource(FluidConfig(physics))
+            .insert_resource(domain)
+            .insert_resource(FluidSolver(Solver::new(&physics)))
+            .insert_resource(NeighborGrid(SpatialHash::new(domain.0, physics.h())))
+            .insert_resource(WallCollider(WallSet::for_physics(domain.0, vec![], &physics)))
+            .init_resource::<Particles>()
+            .init_resource::<FluidClock>()
+            .init_resource::<FluidCounters>()
+            .init_resource::<SimThreads>()
+            // The stages are a strict chain run thousands of times a second: the multi-threaded
+            // executor would only add hand-offs (the passes parallelise inside themselves).
+            .add_schedule({
+                let mut substep = Schedule::new(FluidSubstep);
+                substep.set_executor(SingleThreadedExecutor::new());
+                substep
+            })
+            .configure_sets(
+                FluidSubstep,
+                (
+                    FluidSystems::BuildHash,
+                    FluidSystems::Density,
+                    FluidSystems::Forces,
+                    FluidSystems::Integrate,
+                    FluidSystems::Collide,
+                )
+                    .chain(),
+            )
+            .configure_sets(
+                self.schedule,
+                (
+                    SimulationSystems::Edit,
+                    SimulationSystems::Sync,
+                    SimulationSystems::Sources,
+                    SimulationSystems::Substeps,
+                )
+                    .chain(),
+            )
+            .add_systems(self.schedule, sync.in_set(SimulationSystems::Sync))
+            .add_systems(self.schedule, run_substeps.in_set(SimulationSystems::Substeps));
+        for stage in crate::sim::fluid::Stage::ALL {
+            app.add_systems(FluidSubstep, (move |mut parts: FluidParts| parts.run(stage)).in_set(stage));
+        }
+    }
+}
+
+/// The resources a stage works on, lent to the core as [`StageParts`].
+#[derive(SystemParam)]
+pub struct FluidParts<'w> {
+    threads: Res<'w, SimThreads>,
+    particles: ResMut<'w, Particles>,
+    solver: ResMut<'w, FluidSolver>,
+    grid: ResMut<'w, NeighborGrid>,
+    walls: Res<'w, WallCollider>,
+    clock: ResMut<'w, FluidClock>,
+    counters: ResMut<'w, FluidCounters>,
+}
+
+impl FluidParts<'_> {
+    /// Runs one stage of the core.
+    fn run(&mut self, stage: FluidSystems) {
+        StageParts {
+            threads: self.threads.0,
+            store: &mut self.particles.0,
+            solver: &mut self.solver.0,
+            grid: &mut self.grid.0,
+            walls: &self.walls.0,
+            clock: &mut self.clock.0,
+            counters: &mut self.counters.counts,
+        }
+        .run(stage);
+    }
+}
+
+/// What the sync step reads and rebuilds.
+#[derive(SystemParam)]
+struct SyncParams<'w, 's> {
+    config: ResMut<'w, FluidConfig>,
+    domain: Res<'w, FluidDomain>,
+    walls: Query<'w, 's, &'static Wall>,
+    changed: Query<'w, 's, (), Changed<Wall>>,
+    removed: RemovedComponents<'w, 's, Wall>,
+    solver: ResMut<'w, FluidSolver>,
+    grid: ResMut<'w, NeighborGrid>,
+    collider: ResMut<'w, WallCollider>,
+    particles: ResMut<'w, Particles>,
+    counters: ResMut<'w, FluidCounters>,
+}
+
+/// Hands the solver a changed config (clamped, and the clamp written back), lays the grid out
+/// again when h or the domain changed, and rebuilds the collider when the walls, the domain or
+/// the layout changed, moving out any particle a new wall covers.
+fn sync(mut p: SyncParams) {
+    let old = *p.solver.physics();
+    if p.config.is_changed() {
+        let clamped = p.config.clamped();
+        if clamped != p.config.0 {
+            p.config.0 = clamped;
+        }
+        p.solver.configure(&clamped);
+    }
+    let physics = *p.solver.physics();
+    let relaid = physics.h() != old.h() || physics.spacing != old.spacing;
+    if relaid || p.domain.is_changed() {
+        p.grid.configure(p.domain.0, physics.h());
+    }
+    let walls_changed = !p.changed.is_empty() || p.removed.read().count() > 0;
+    if relaid || walls_changed || p.domain.is_changed() {
+        let rects = p.walls.iter().map(|w| w.0).collect();
+        let set = WallSet::for_physics(p.domain.0, rects, &physics);
+        let moved = set.relocate(&mut p.particles.0);
+        p.counters.walls_installed(moved);
+        p.collider.0 = set;
+    }
+}
+
+/// Runs [`FluidSubstep`] until the frame's step is covered or the substep cap binds.
+fn run_substeps(world: &mut World) {
+    let step = world.resource::<Time>().delta_secs();
+    let physics = *world.resource::<FluidSolver>().physics();
+    world.resource_mut::<FluidClock>().begin(step, physics.min_substeps, physics.max_substeps);
+    let started = Instant::now();
+    let threads = world.resource::<SimThreads>().0;
+    threads.run(|| {
+        while world.resource::<FluidClock>().wants_more() {
+            world.run_schedule(FluidSubstep);
+            let n = world.resource::<Particles>().len();
+            world.resource_mut::<FluidCounters>().count_substep(n);
+        }
+    });
+    let clock = world.resource::<FluidClock>().0;
+    let mut counters = world.resource_mut::<FluidCounters>();
+    counters.count_step(&clock);
+    counters.wall_seconds += started.elapsed().as_secs_f64();
+}
+
+/// Measures the fluid now (densities from the last substep).
+pub fn measure(world: &World) -> FluidStats {
+    let walls = &world.resource::<WallCollider>().0;
+    FluidStats::measure(&world.resource::<Particles>().0, walls, world.resource::<FluidSolver>().params())
+}

@@ -1,0 +1,77 @@
+//! The Bevy layer over the core: one plugin per concern, gathered in [`MazeflowPlugins`]. All of
+//! them run under `MinimalPlugins`, so the headless runner and the tests use the same group as
+//! the demo (which adds the view and the panel on top).
+//!
+//! | plugin | what |
+//! |---|---|
+//! | [`FluidPlugin`] | the particles as one resource, the config, the walls, and the substep loop |
+//! | [`ScenePlugin`] | loads a scene into the world and runs its emitters and sinks |
+//! | [`MazePlugin`] | regenerates the pour scene's maze on request while the water flows |
+//! | [`ToolPlugin`] | applies pointer tools to the water, counting what they add and remove |
+
+pub mod fluid_plugin;
+pub mod maze_plugin;
+pub mod scene_plugin;
+pub mod tool_plugin;
+
+pub use fluid_plugin::{FluidPlugin, FluidSubstep, FluidSystems};
+pub use maze_plugin::MazePlugin;
+pub use scene_plugin::ScenePlugin;
+pub use tool_plugin::ToolPlugin;
+
+use bevy::app::{FixedUpdate, PluginGroup, PluginGroupBuilder};
+use bevy::ecs::schedule::{InternedScheduleLabel, ScheduleLabel, SystemSet};
+
+/// What one fixed step of the simulation runs, chained in the plugins' schedule:
+/// 1. `Edit`: requested changes to the scene take shape (a regenerated maze's walls);
+/// 2. `Sync`: the solver takes the config and the collider the walls (a particle a new wall
+///    covers is moved out);
+/// 3. `Sources`: sinks drain, then emitters pour;
+/// 4. `Substeps`: the [`FluidSubstep`] schedule, as many times as the stable bound asks.
+#[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum SimulationSystems {
+    /// 1. Scene edits.
+    Edit,
+    /// 2. Config and walls into the solver.
+    Sync,
+    /// 3. Emitters and sinks.
+    Sources,
+    /// 4. The substep loop.
+    Substeps,
+}
+
+/// Every simulation plugin, each running its fixed-step work in one schedule.
+///
+/// ```no_run
+/// # use bevy::prelude::*;
+/// # use mazeflow::plugins::MazeflowPlugins;
+/// App::new().add_plugins((MinimalPlugins, MazeflowPlugins::default()));
+/// ```
+#[derive(Clone, Copy, Debug)]
+pub struct MazeflowPlugins {
+    schedule: InternedScheduleLabel,
+}
+
+impl MazeflowPlugins {
+    /// The plugins with their fixed-step work in `schedule`.
+    pub fn new(schedule: impl ScheduleLabel) -> Self {
+        Self { schedule: schedule.intern() }
+    }
+}
+
+impl Default for MazeflowPlugins {
+    /// In `FixedUpdate`.
+    fn default() -> Self {
+        Self::new(FixedUpdate)
+    }
+}
+
+impl PluginGroup for MazeflowPlugins {
+    fn build(self) -> PluginGroupBuilder {
+        PluginGroupBuilder::start::<Self>()
+            .add(FluidPlugin::new(self.schedule))
+            .add(ScenePlugin::new(self.schedule))
+            .add(MazePlugin::new(self.schedule))
+            .add(ToolPlugin)
+    }
+}

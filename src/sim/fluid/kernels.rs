@@ -1,0 +1,279 @@
+//! 2D SPH smoothing kernels with support radius `h` (zero for r ≥ h).
+//!
+//! The constants are the 2D normalisations (Müller 2003's are 3D; using those in 2D makes the
+//! density scale with 1/h). Each kernel integrates to 1 over the plane; the tests pin that and
+//! the lattice sums of `docs/sph-reference.md`. What a wall's share of a kernel is lives with
+//! the walls ([`crate::sim::walls::share`]).
+
+use glam::Vec2;
+use std::f32::consts::PI;
+
+/// Pairs closer than this fraction of `h` are treated as coincident by anything that divides by r.
+pub const COINCIDENT_FRACTION: f32 = 1e-9;
+
+/// Precomputed kernel constants for one support radius.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Kernels {
+    /// Support radius h (m).
+    pub h: f32,
+    /// h² (m²), the squared cut-off every pair loop compares against.
+    pub h2: f32,
+    poly6: f32,
+    poly6_grad: f32,
+    poly6_lap: f32,
+    spiky_grad: f32,
+    visc_lap: f32,
+}
+
+impl Kernels {
+    /// Constants for support radius `h` (m). `h` must be positive and finite.
+    pub fn new(h: f32) -> Self {
+        debug_assert!(h > 0.0 && h.is_finite(), "support radius must be positive");
+        let h2 = h * h;
+        let h5 = h2 * h2 * h;
+        let h8 = h5 * h2 * h;
+        Self {
+            h,
+            h2,
+            poly6: 4.0 / (PI * h8),
+            poly6_grad: -24.0 / (PI * h8),
+            poly6_lap: -48.0 / (PI * h8),
+            spiky_grad: -30.0 / (PI * h5),
+            visc_lap: 40.0 / (PI * h5),
+        }
+    }
+
+    /// Poly6 kernel W(r) for squared distance `r2`.
+    #[inline]
+    pub fn poly6(&self, r2: f32) -> f32 {
+        if r2 >= self.h2 {
+            return 0.0;
+        }
+        let d = self.h2 - r2;
+        self.poly6 * d * d * d
+    }
+
+    /// The poly6 kernel's constant 4/(πh⁸): W = poly6_factor · (h² − r²)³.
+    #[inline]
+    pub fn poly6_factor(&self) -> f32 {
+        self.poly6
+    }
+
+    /// The spiky gradient's constant −30/(πh⁵): ∇W = r/r · spiky_grad_factor · (h − r)².
+    #[inline]
+    pub fn spiky_grad_factor(&self) -> f32 {
+        self.spiky_grad
+    }
+
+    /// The poly6 gradient's constant −24/(πh⁸): ∇W = r · poly6_grad_factor · (h² − r²)².
+    #[inline]
+    pub fn poly6_grad_factor(&self) -> f32 {
+        self.poly6_grad
+    }
+
+    /// The viscosity Laplacian's constant 40/(πh⁵): ∇²W = visc_lap_factor · (h − r).
+    #[inline]
+    pub fn visc_lap_factor(&self) -> f32 {
+        self.visc_lap
+    }
+
+    /// Poly6 gradient ∇W for offset `r = x_i − x_j` (finite and zero at r = 0).
+    #[inline]
+    pub fn poly6_grad(&self, r: Vec2, r2: f32) -> Vec2 {
+        if r2 >= self.h2 {
+            return Vec2::ZERO;
+        }
+        let d = self.h2 - r2;
+        r * (self.poly6_grad * d * d)
+    }
+
+    /// Poly6 Laplacian ∇²W for squared distance `r2`.
+    #[inline]
+    pub fn poly6_lap(&self, r2: f32) -> f32 {
+        if r2 >= self.h2 {
+            return 0.0;
+        }
+        self.poly6_lap * (self.h2 - r2) * (self.h2 - 3.0 * r2)
+    }
+
+    /// Spiky gradient ∇W for offset `r = x_i − x_j` at distance `len`; zero for coincident pairs,
+    /// where the direction is undefined.
+    #[inline]
+    pub fn spiky_grad(&self, r: Vec2, len: f32) -> Vec2 {
+        if len >= self.h || len <= COINCIDENT_FRACTION * self.h {
+            return Vec2::ZERO;
+        }
+        let d = self.h - len;
+        r * (self.spiky_grad * d * d / len)
+    }
+
+    /// The spiky gradient's limit as r → 0 along unit direction `dir` (standing in for r̂): the
+    /// finite push that separates two coincident particles.
+    #[inline]
+    pub fn spiky_grad_limit(&self, dir: Vec2) -> Vec2 {
+        dir * (self.spiky_grad * self.h2)
+    }
+
+    /// Viscosity-kernel Laplacian ∇²W at distance `len`.
+    #[inline]
+    pub fn visc_lap(&self, len: f32) -> f32 {
+        if len >= self.h {
+            return 0.0;
+        }
+        self.visc_lap * (self.h - len)
+    }
+
+    /// Σ_j W(|x_j − x_i|) · dx² over a square lattice of spacing `dx` around one site (self
+    /// included) for kernel `w(r²)`: the density of a lattice of unit-mass-per-area particles.
+    pub fn lattice_sum(&self, dx: f32, w: impl Fn(&Self, f32) -> f32) -> f32 {
+        let n = (self.h / dx).ceil() as i32;
+        let mut sum = 0.0f64;
+        for j in -n..=n {
+            for i in -n..=n {
+                sum += f64::from(w(self, ((i * i + j * j) as f32) * dx * dx));
+            }
+        }
+        (sum * f64::from(dx * dx)) as f32
+    }
+
+    /// [`Kernels::lattice_sum`] of the density kernel (poly6): calibrates the particle mass so a
+    /// freshly filled block starts at the rest density.
+    pub fn lattice_density_sum(&self, dx: f32) -> f32 {
+        self.lattice_sum(dx, Kernels::poly6)
+    }
+
+    /// Σ_j V_j (x_j − x_i)·x̂ (∇_i W)·x̂ over a square lattice of spacing `dx`, for the kernel
+    /// gradient `grad(r, |r|)`: how much of a pressure gradient the discrete sum recovers
+    /// (→ 1 as h/dx grows).
+    pub fn lattice_moment(&self, dx: f32, grad: impl Fn(&Self, Vec2, f32) -> Vec2) -> f32 {
+        let n = (self.h / dx).ceil() as i32;
+        let mut sum = 0.0f64;
+        for j in -n..=n {
+            for i in -n..=n {
+                let xj = Vec2::new(i as f32, j as f32) * dx;
+                let g = grad(self, -xj, xj.length());
+                sum += f64::from(xj.x * g.x * dx * dx);
+            }
+        }
+        sum as f32
+    }
+
+    /// [`Kernels::lattice_moment`] of the poly6 gradient, the one the pressure force uses.
+    pub fn lattice_poly6_moment(&self, dx: f32) -> f32 {
+        self.lattice_moment(dx, |k, r, len| k.poly6_grad(r, len * len))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Midpoint quadrature of a radial function over the disc r < h: ∫ f(r) 2πr dr.
+    fn radial_integral(h: f32, f: impl Fn(f32) -> f64) -> f64 {
+        let n = 200_000;
+        let dr = f64::from(h) / n as f64;
+        (0..n)
+            .map(|k| {
+                let r = (k as f64 + 0.5) * dr;
+                f(r as f32) * 2.0 * std::f64::consts::PI * r * dr
+            })
+            .sum()
+    }
+
+    #[test]
+    fn poly6_integrates_to_one() {
+        for h in [0.01, 0.5, 3.0] {
+            let k = Kernels::new(h);
+            let i = radial_integral(h, |r| f64::from(k.poly6(r * r)));
+            assert!((i - 1.0).abs() < 1e-6, "h = {h}: ∫W = {i}");
+        }
+    }
+
+    #[test]
+    fn spiky_kernel_integrates_to_one_and_matches_its_gradient() {
+        let h = 0.7f32;
+        let k = Kernels::new(h);
+        // The gradient constant −30/(πh⁵) belongs to the 2D spiky kernel 10/(πh⁵)(h−r)³.
+        let spiky = |r: f32| 10.0 / (PI * h.powi(5)) * (h - r).powi(3);
+        let i = radial_integral(h, |r| f64::from(spiky(r)));
+        assert!((i - 1.0).abs() < 1e-6, "∫W_spiky = {i}");
+        let r = 0.3f32;
+        let eps = 1e-3f32;
+        let fd = (spiky(r + eps) - spiky(r - eps)) / (2.0 * eps);
+        let g = k.spiky_grad(Vec2::new(r, 0.0), r).x;
+        assert!((g - fd).abs() < 1e-3 * fd.abs(), "spiky grad {g} vs {fd}");
+    }
+
+    #[test]
+    fn viscosity_laplacian_reproduces_the_laplacian_of_a_quadratic() {
+        // Müller's viscosity term Σ V_j (f_j − f_i) ∇²W is a Laplacian estimate; the 2D constant
+        // 40/(πh⁵) makes it exact for f = |x|², whose Laplacian is 4, in the continuum limit.
+        let h = 0.4f32;
+        let k = Kernels::new(h);
+        let i = radial_integral(h, |r| f64::from(r * r * k.visc_lap(r)));
+        assert!((i - 4.0).abs() < 1e-5, "continuum: {i}");
+        let dx = h / 8.0;
+        let mut sum = 0.0f64;
+        for j in -8..=8 {
+            for i in -8..=8 {
+                let x = Vec2::new(i as f32, j as f32) * dx;
+                sum += f64::from(x.length_squared() * k.visc_lap(x.length()) * dx * dx);
+            }
+        }
+        assert!((sum - 4.0).abs() < 0.05, "lattice h/dx = 8: {sum}");
+    }
+
+    #[test]
+    fn poly6_derivatives_match_finite_differences() {
+        let k = Kernels::new(1.3);
+        // A wide step: f32 round-off, not truncation, limits the second difference.
+        let (x, y, e) = (0.4f32, -0.25f32, 1e-2f32);
+        let w = |x: f32, y: f32| k.poly6(x * x + y * y);
+        let g = k.poly6_grad(Vec2::new(x, y), x * x + y * y);
+        let fdx = (w(x + e, y) - w(x - e, y)) / (2.0 * e);
+        let fdy = (w(x, y + e) - w(x, y - e)) / (2.0 * e);
+        assert!((g.x - fdx).abs() < 1e-3 * fdx.abs() && (g.y - fdy).abs() < 1e-3 * fdy.abs());
+        let lap = (w(x + e, y) + w(x - e, y) + w(x, y + e) + w(x, y - e) - 4.0 * w(x, y)) / (e * e);
+        let ours = k.poly6_lap(x * x + y * y);
+        assert!((lap - ours).abs() < 1e-2 * ours.abs(), "lap {ours} vs fd {lap}");
+    }
+
+    #[test]
+    fn lattice_sums_match_reference() {
+        // docs/sph-reference.md: Σ V W_poly6 at h/dx = 2, 3, 4 ≈ 1.0146, 1.0023, 1.0005.
+        for (ratio, expected) in [(2.0f32, 1.0146f32), (3.0, 1.0023), (4.0, 1.0005)] {
+            let dx = 0.01;
+            let sum = Kernels::new(ratio * dx).lattice_sum(dx, Kernels::poly6);
+            assert!((sum - expected).abs() < 5e-4, "h/dx = {ratio}: {sum} vs {expected}");
+        }
+    }
+
+    #[test]
+    fn spiky_lattice_moment_matches_reference() {
+        // Σ_j V_j (x_j − x_i) ⊗ ∇_i W_spiky → identity: xx ≈ 0.886, 0.963, 0.985 at h/dx = 2, 3, 4.
+        for (ratio, expected) in [(2.0f32, 0.886f32), (3.0, 0.963), (4.0, 0.985)] {
+            let moment = Kernels::new(ratio).lattice_moment(1.0, Kernels::spiky_grad);
+            assert!((moment - expected).abs() < 2e-3, "h/dx = {ratio}: {moment} vs {expected}");
+        }
+    }
+
+    #[test]
+    fn gradients_are_finite_and_zero_at_the_origin() {
+        let k = Kernels::new(0.05);
+        assert_eq!(k.spiky_grad(Vec2::ZERO, 0.0), Vec2::ZERO);
+        assert_eq!(k.poly6_grad(Vec2::ZERO, 0.0), Vec2::ZERO);
+        assert!(k.poly6_lap(0.0).is_finite() && k.visc_lap(0.0).is_finite());
+        let tiny = Vec2::splat(1e-30);
+        assert!(k.spiky_grad(tiny, tiny.length()).is_finite());
+    }
+
+    #[test]
+    fn kernels_vanish_outside_support() {
+        let k = Kernels::new(0.1);
+        assert_eq!(k.poly6(k.h2), 0.0);
+        assert_eq!(k.spiky_grad(Vec2::new(0.1, 0.0), 0.1), Vec2::ZERO);
+        assert_eq!(k.visc_lap(0.2), 0.0);
+        assert_eq!(k.poly6_lap(2.0 * k.h2), 0.0);
+        assert!(k.poly6(0.99 * k.h2) > 0.0);
+    }
+}

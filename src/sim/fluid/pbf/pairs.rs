@@ -1,0 +1,438 @@
+//! PBF's neighbour pairs: the store sorted by the predicted positions' cells, per-chunk pair
+//! lists padded to whole lanes, and the density sums over them four pairs at a time (glam's
+//! `Vec4`, one SSE register).
+
+use super::Consts;
+use super::PbfReport;
+use crate::sim::fluid::grid::SpatialHash;
+use crate::sim::fluid::kernels::COINCIDENT_FRACTION;
+use crate::sim::fluid::particles::{ParticleStore, permute};
+use crate::sim::fluid::threads::{CHUNK, Threads};
+use crate::sim::fluid::wcsph::SphParams;
+use crate::sim::walls::{BoundaryTerms, WallSet};
+use glam::{BVec4A, Vec2, Vec4};
+use rayon::prelude::*;
+use std::ops::Range;
+
+/// One chunk's neighbour pairs. Every pass runs a chunk of [`CHUNK`] particles per task, so
+/// each chunk keeps its own arrays, and the search fills them in parallel with no gather after.
+#[derive(Clone, Debug, Default)]
+pub(super) struct PairBlock {
+    /// Neighbour slots within h at the predicted positions, the particle itself left out and
+    /// standing in as padding to a multiple of four, so every pass reads whole lanes.
+    pub(super) list: Vec<u32>,
+    /// The chunk's n-th particle has the pairs `start[n]..start[n + 1]`.
+    pub(super) start: Vec<u32>,
+    /// Per pair: (m/ρ₀) ∂W_ij/∂x (spiky) from the last density pass; 0 for padding.
+    pub(super) gx: Vec<f32>,
+    /// Per pair: (m/ρ₀) ∂W_ij/∂y, likewise.
+    pub(super) gy: Vec<f32>,
+    /// Per pair: W_ij (poly6) from the last density pass; 0 for padding.
+    pub(super) w: Vec<f32>,
+    /// Per particle: the walls' terms at the predicted position.
+    pub(super) boundary: Vec<BoundaryTerms>,
+    /// The search's copy of the last cell's candidates.
+    pub(super) candidates: Candidates,
+}
+
+/// The particles of one cell's 3×3 neighbourhood, copied out once for every particle of the
+/// cell (sorted by cell, they come in runs) as whole lanes of x and y: the search then reads
+/// plain vectors instead of gathering four positions per lane group.
+#[derive(Clone, Debug, Default)]
+pub(super) struct Candidates {
+    /// The cell the copy is of.
+    pub(super) cell: Option<(usize, usize)>,
+    /// Slots, increasing (the grid's rows come in order), padded to whole lanes (the
+    /// padding's x is infinite, so never within h).
+    pub(super) slot: Vec<u32>,
+    /// Candidates without the padding.
+    pub(super) real: usize,
+    /// x of each candidate (m).
+    pub(super) x: Vec<f32>,
+    /// y of each candidate (m).
+    pub(super) y: Vec<f32>,
+}
+
+/// For each 4-lane mask, its set lanes in order (then zeros): packs a lane group's hits with
+/// no branch on which lanes hit, which the search mispredicted once a group.
+pub(super) const PACK: [[u8; 4]; 16] = {
+    let mut table = [[0u8; 4]; 16];
+    let mut mask = 0;
+    while mask < 16 {
+        let (mut lane, mut k) = (0, 0);
+        while lane < 4 {
+            if mask & (1 << lane) != 0 {
+                table[mask][k] = lane as u8;
+                k += 1;
+            }
+            lane += 1;
+        }
+        mask += 1;
+    }
+    table
+};
+
+impl Candidates {
+    /// Copies out the neighbourhood of the cell holding `xi`, unless it is the one held.
+    pub(super) fn fill(&mut self, grid: &SpatialHash, xi: Vec2, pos: &[Vec2]) {
+        let cell = grid.cell_coords(xi);
+        if self.cell == Some(cell) {
+            return;
+        }
+        self.cell = Some(cell);
+        self.slot.clear();
+        self.x.clear();
+        self.y.clear();
+        for range in grid.neighbor_ranges(xi) {
+            for s in range {
+                self.slot.push(s as u32);
+                self.x.push(pos[s].x);
+                self.y.push(pos[s].y);
+            }
+        }
+        self.real = self.slot.len();
+        let lanes = self.real.next_multiple_of(4);
+        self.slot.resize(lanes, 0);
+        self.x.resize(lanes, f32::INFINITY);
+        self.y.resize(lanes, 0.0);
+    }
+
+    /// Appends to `list` the candidates within `h2` of slot `i` at `xi`, `i` itself left out.
+    pub(super) fn scan(&self, xi: Vec2, i: usize, h2: f32, list: &mut Vec<u32>) {
+        let (px, py, h2) = (Vec4::splat(xi.x), Vec4::splat(xi.y), Vec4::splat(h2));
+        // Where `i` itself sits, to leave it out (usize::MAX: not a candidate).
+        let own = self.slot[..self.real].binary_search(&(i as u32)).unwrap_or(usize::MAX);
+        list.reserve(self.slot.len());
+        for g in (0..self.slot.len()).step_by(4) {
+            let dx = px - Vec4::from_slice(&self.x[g..g + 4]);
+            let dy = py - Vec4::from_slice(&self.y[g..g + 4]);
+            let mut inside = (dx * dx + dy * dy).cmplt(h2).bitmask() as usize;
+            if own & !3 == g {
+                inside &= !(1 << (own & 3));
+            }
+            let k = PACK[inside].map(|l| self.slot[g + l as usize]);
+            let len = list.len();
+            list.extend_from_slice(&k);
+            list.truncate(len + inside.count_ones() as usize);
+        }
+    }
+}
+
+impl PairBlock {
+    /// The pair range of the chunk's `n`-th particle.
+    #[inline]
+    pub(super) fn pairs(&self, n: usize) -> Range<usize> {
+        self.start[n] as usize..self.start[n + 1] as usize
+    }
+
+    /// The four neighbour slots from pair `p` on.
+    #[inline]
+    pub(super) fn slots(&self, p: usize) -> [usize; 4] {
+        let l = &self.list[p..p + 4];
+        [l[0] as usize, l[1] as usize, l[2] as usize, l[3] as usize]
+    }
+
+    /// The cached gradient of pair `p`.
+    #[inline]
+    pub(super) fn grad(&self, p: usize) -> Vec2 {
+        Vec2::new(self.gx[p], self.gy[p])
+    }
+
+    /// Caches the kernel terms of the chunk's `n`-th particle (slot `i`) with its neighbours at
+    /// `pos`, and returns its density sums.
+    #[inline]
+    pub(super) fn evaluate(&mut self, c: &Consts, n: usize, i: usize, pos: &[Vec2]) -> DensitySums {
+        let xi = pos[i];
+        let mut sums = DensitySums::default();
+        for p in self.pairs(n).step_by(4) {
+            let js = self.slots(p);
+            let (dx, dy) = offsets(xi, pos, js);
+            let terms = PairTerms::new(c, i, js, dx, dy);
+            terms.gx.write_to_slice(&mut self.gx[p..p + 4]);
+            terms.gy.write_to_slice(&mut self.gy[p..p + 4]);
+            terms.w.write_to_slice(&mut self.w[p..p + 4]);
+            sums.add(&terms);
+        }
+        sums
+    }
+}
+
+/// Per-substep working memory of PBF, kept between substeps so nothing is reallocated.
+#[derive(Clone, Debug, Default)]
+pub struct PbfScratch {
+    /// The pairs of particles `CHUNK b..CHUNK (b + 1)` are `blocks[b]`.
+    pub(super) blocks: Vec<PairBlock>,
+    /// Particles the blocks were built for.
+    pub(super) particles: usize,
+    /// Velocities before the prediction, for the governor to roll back to.
+    pub(super) vel0: Vec<Vec2>,
+    /// Per particle: Λ, the λ accumulated over this substep's iterations (≤ 0).
+    pub(super) total: Vec<f32>,
+    /// The cell sort of the predicted positions.
+    pub(super) grid: SpatialHash,
+}
+
+impl PbfScratch {
+    /// The pair block of the chunk starting at particle `first`.
+    #[inline]
+    pub(super) fn block(&self, first: usize) -> &PairBlock {
+        &self.blocks[first / CHUNK]
+    }
+
+    /// Sorts the store by the cells of its predicted positions, on a grid laid out as `layout`
+    /// (the substep's). The predicted positions get their own sort: a particle can move more
+    /// than a cell in a long step, and a search around where it was would miss neighbours,
+    /// even itself. Sorted, a cell's neighbours are runs of consecutive slots, read four at a
+    /// time with no index in between.
+    pub(super) fn sort_predicted(&mut self, layout: &SpatialHash, store: &mut ParticleStore) {
+        self.grid.copy_layout(layout);
+        self.grid.build(&store.pos);
+        let order = self.grid.order();
+        let ParticleStore { pos, prev, vel, acc, .. } = store;
+        for v in [pos, prev, vel, &mut self.vel0] {
+            permute(v, acc, order);
+        }
+    }
+}
+
+/// Four pairs' kernel terms: glam's Vec4 is one SSE register, and the kernels' sqrt and
+/// division chain bounded the density pass one pair at a time.
+pub(super) struct PairTerms {
+    /// (m/ρ₀) ∂W/∂x (spiky).
+    pub(super) gx: Vec4,
+    /// (m/ρ₀) ∂W/∂y (spiky).
+    pub(super) gy: Vec4,
+    /// W (poly6).
+    pub(super) w: Vec4,
+}
+
+impl PairTerms {
+    /// The terms of particle `i` with the neighbours in slots `js` at offsets (`dx`, `dy`) =
+    /// x_i − x_j; lanes of `i` itself (padding) come out zero.
+    #[inline]
+    pub(super) fn new(c: &Consts, i: usize, js: [usize; 4], dx: Vec4, dy: Vec4) -> Self {
+        let k = &c.kernels;
+        let valid = BVec4A::new(js[0] != i, js[1] != i, js[2] != i, js[3] != i);
+        let r2 = dx * dx + dy * dy;
+        let len = r2.sqrt();
+        let d = (Vec4::splat(k.h2) - r2).max(Vec4::ZERO);
+        let w = Vec4::select(valid, Vec4::splat(k.poly6_factor()) * d * d * d, Vec4::ZERO);
+        let near = len.cmple(Vec4::splat(COINCIDENT_FRACTION * k.h));
+        let e = (Vec4::splat(k.h) - len).max(Vec4::ZERO);
+        let f = Vec4::select(near | !valid, Vec4::ZERO, Vec4::splat(c.grad_factor) * e * e / len);
+        let (mut gx, mut gy) = (dx * f, dy * f);
+        if (near & valid).any() {
+            // Coincident particles have no direction: push them apart along the spiky
+            // gradient's finite limit, oppositely for the two, as WCSPH does.
+            for (l, &j) in js.iter().enumerate() {
+                if near.test(l) && valid.test(l) {
+                    let g = k.spiky_grad_limit(if i < j { -Vec2::X } else { Vec2::X }) * c.volume;
+                    (gx[l], gy[l]) = (g.x, g.y);
+                }
+            }
+        }
+        Self { gx, gy, w }
+    }
+}
+
+/// One particle's density sums, four lanes wide.
+#[derive(Default)]
+pub(super) struct DensitySums {
+    /// Σ W.
+    pub(super) w: Vec4,
+    /// Σ ∇_i C_i (x, y), without the walls.
+    pub(super) own_x: Vec4,
+    pub(super) own_y: Vec4,
+    /// Σ |∇_j C_i|².
+    pub(super) grad2: Vec4,
+}
+
+impl DensitySums {
+    #[inline]
+    pub(super) fn add(&mut self, t: &PairTerms) {
+        self.w += t.w;
+        self.own_x += t.gx;
+        self.own_y += t.gy;
+        self.grad2 += t.gx * t.gx + t.gy * t.gy;
+    }
+
+    /// (ρ, λ, compression) with the walls' terms `b`.
+    pub(super) fn constraint(&self, params: &SphParams, c: &Consts, b: &BoundaryTerms) -> (f32, f32, f32) {
+        let rho0 = params.rest_density;
+        // The share grows toward a wall; `push` is its negative gradient.
+        let rho = params.mass * (self.w.element_sum() + c.self_w) + rho0 * b.share;
+        let own = Vec2::new(self.own_x.element_sum(), self.own_y.element_sum()) - b.push;
+        let err = (rho / rho0 - 1.0).max(0.0);
+        (rho, -err / (self.grad2.element_sum() + own.length_squared() + c.epsilon), err)
+    }
+}
+
+/// x_i − x_j for the four slots `js`, as x and y lanes.
+#[inline]
+pub(super) fn offsets(xi: Vec2, pos: &[Vec2], js: [usize; 4]) -> (Vec4, Vec4) {
+    // Four plain loads: built through an array, the lanes went via the stack.
+    let (a, b, c, d) = (pos[js[0]], pos[js[1]], pos[js[2]], pos[js[3]]);
+    (Vec4::splat(xi.x) - Vec4::new(a.x, b.x, c.x, d.x), Vec4::splat(xi.y) - Vec4::new(a.y, b.y, c.y, d.y))
+}
+
+/// Finds every particle's neighbours at the predicted positions (the store sorted by
+/// [`PbfScratch::sort_predicted`]) and, on the way, its density, constraint and λ.
+pub(super) fn search(
+    threads: Threads,
+    params: &SphParams,
+    c: &Consts,
+    walls: Option<&WallSet>,
+    scratch: &mut PbfScratch,
+    store: &mut ParticleStore,
+) -> PbfReport {
+    let PbfScratch { blocks, particles, grid, .. } = scratch;
+    *particles = store.len();
+    blocks.resize_with(store.len().div_ceil(CHUNK), PairBlock::default);
+    for b in blocks.iter_mut() {
+        b.list.clear();
+        b.gx.clear();
+        b.gy.clear();
+        b.w.clear();
+        b.start.clear();
+        b.start.push(0);
+        b.boundary.clear();
+        b.candidates.cell = None;
+    }
+    density_pass(threads, params, c, blocks, store, |blk, n, i, pos| {
+        let xi = pos[i];
+        blk.boundary.push(walls.map_or_else(BoundaryTerms::default, |w| w.boundary_terms(xi, &c.kernels)));
+        blk.candidates.fill(grid, xi, pos);
+        blk.candidates.scan(xi, i, c.kernels.h2, &mut blk.list);
+        // The kernel terms in a second, dense sweep: in the search a third of the lanes would
+        // be outside h, and each pair three pushes.
+        let pairs = blk.list.len().next_multiple_of(4);
+        blk.list.resize(pairs, i as u32);
+        blk.start.push(pairs as u32);
+        blk.gx.resize(pairs, 0.0);
+        blk.gy.resize(pairs, 0.0);
+        blk.w.resize(pairs, 0.0);
+        blk.evaluate(c, n, i, pos)
+    })
+}
+
+/// Density, constraint and λ of every particle over the pairs found by [`search`], caching
+/// each pair's kernel terms for the correction pass, XSPH and vorticity.
+pub(super) fn lambdas(
+    threads: Threads,
+    params: &SphParams,
+    c: &Consts,
+    scratch: &mut PbfScratch,
+    store: &mut ParticleStore,
+) -> PbfReport {
+    density_pass(threads, params, c, &mut scratch.blocks, store, |blk, n, i, pos| blk.evaluate(c, n, i, pos))
+}
+
+/// Runs `pairs` (block, index in the block, slot, positions → the particle's sums) for every
+/// particle, a block per task, and stores each particle's density and λ; returns the
+/// compressions.
+pub(super) fn density_pass(
+    threads: Threads,
+    params: &SphParams,
+    c: &Consts,
+    blocks: &mut [PairBlock],
+    store: &mut ParticleStore,
+    pairs: impl Fn(&mut PairBlock, usize, usize, &[Vec2]) -> DensitySums + Sync,
+) -> PbfReport {
+    let ParticleStore { pos, density, pressure, .. } = store;
+    let pos = &pos[..];
+    type Task<'a> = (usize, (&'a mut PairBlock, (&'a mut [f32], &'a mut [f32])));
+    let run = |(b, (blk, (density, lambda))): Task| -> (f64, f32) {
+        let (mut sum, mut max) = (0.0f64, 0.0f32);
+        for n in 0..density.len() {
+            let i = b * CHUNK + n;
+            let sums = pairs(blk, n, i, pos);
+            let (rho, l, err) = sums.constraint(params, c, &blk.boundary[n]);
+            density[n] = rho;
+            lambda[n] = l;
+            sum += f64::from(err);
+            max = max.max(err);
+        }
+        (sum, max)
+    };
+    let parts: Vec<(f64, f32)> = match threads {
+        Threads::Single => blocks
+            .iter_mut()
+            .zip(density.chunks_mut(CHUNK).zip(pressure.chunks_mut(CHUNK)))
+            .enumerate()
+            .map(run)
+            .collect(),
+        Threads::Rayon => blocks
+            .par_iter_mut()
+            .zip(density.par_chunks_mut(CHUNK).zip(pressure.par_chunks_mut(CHUNK)))
+            .enumerate()
+            .map(run)
+            .collect(),
+    };
+    let mut report = PbfReport::default();
+    let mut sum = 0.0;
+    for (s, m) in parts {
+        sum += s;
+        report.max_error = report.max_error.max(m);
+    }
+    report.mean_error = (sum / pos.len().max(1) as f64) as f32;
+    report
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{Consts, PbfParams};
+    use super::*;
+    use crate::sim::catalog::builtin;
+    use crate::sim::geom::Aabb;
+    use crate::sim::physics::Physics;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn the_search_finds_exactly_the_pairs_within_h_and_their_density() {
+        // A uniform cloud, a clump, coincident twins and a point outside the grid: the lane
+        // packing, the padding and leaving each particle out of its own list are checked
+        // against brute force, and the density against a plain sum.
+        let physics = Physics { spacing: 0.02, ..builtin("dam-break").unwrap().physics };
+        let params = physics.sph_params();
+        let (h, h2) = (params.h, params.h * params.h);
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut store = ParticleStore::default();
+        for _ in 0..1500 {
+            store.push(Vec2::new(rng.random::<f32>(), rng.random::<f32>()), Vec2::ZERO);
+        }
+        for _ in 0..300 {
+            store.push(Vec2::new(0.5, 0.5) + Vec2::new(rng.random::<f32>(), rng.random::<f32>()) * h, Vec2::ZERO);
+        }
+        for p in [Vec2::new(0.25, 0.75), Vec2::new(0.25, 0.75), Vec2::new(-3.0, 0.5)] {
+            store.push(p, Vec2::ZERO);
+        }
+        let grid = SpatialHash::new(Aabb { min: Vec2::ZERO, max: Vec2::ONE }, h);
+        let c = Consts::new(&params, &PbfParams::default());
+        let mut scratch = PbfScratch { vel0: store.vel.clone(), ..Default::default() };
+        scratch.sort_predicted(&grid, &mut store);
+        search(Threads::Rayon, &params, &c, None, &mut scratch, &mut store);
+        let pos = &store.pos;
+        for i in 0..pos.len() {
+            let blk = &scratch.blocks[i / CHUNK];
+            let pairs = blk.pairs(i % CHUNK);
+            assert_eq!(pairs.len() % 4, 0, "particle {i}: pairs come in whole lanes");
+            let mut found = Vec::new();
+            for p in pairs {
+                let j = blk.list[p] as usize;
+                if j == i {
+                    assert_eq!((blk.w[p], blk.gx[p], blk.gy[p]), (0.0, 0.0, 0.0), "padding of {i} adds nothing");
+                } else {
+                    found.push(j);
+                }
+            }
+            found.sort_unstable();
+            let brute: Vec<usize> =
+                (0..pos.len()).filter(|&j| j != i && (pos[i] - pos[j]).length_squared() < h2).collect();
+            assert_eq!(found, brute, "particle {i} at {}", pos[i]);
+            let sum: f32 = brute.iter().map(|&j| c.kernels.poly6((pos[i] - pos[j]).length_squared())).sum();
+            let rho = params.mass * (c.kernels.poly6(0.0) + sum);
+            assert!((store.density[i] - rho).abs() <= 1e-4 * rho, "particle {i}: ρ {} against {rho}", store.density[i]);
+        }
+    }
+}

@@ -1,0 +1,96 @@
+//! PBF's velocity stage: v = (x* − x)/Δt from the solved positions, then vorticity confinement
+//! and XSPH viscosity over the solve's neighbour pairs.
+
+use super::PbfParams;
+use super::pairs::PbfScratch;
+use crate::sim::fluid::particles::ParticleStore;
+use crate::sim::fluid::threads::{Threads, for_chunks2, map_chunks};
+use crate::sim::fluid::wcsph::SphParams;
+use glam::Vec2;
+
+/// Stage 3 for PBF: v = (x* − x)/Δt, then XSPH viscosity and vorticity confinement over the
+/// solve's neighbour pairs. Returns the fastest particle's speed.
+pub fn update_velocities(
+    threads: Threads,
+    params: &SphParams,
+    pbf: &PbfParams,
+    scratch: &PbfScratch,
+    store: &mut ParticleStore,
+    dt: f32,
+) -> f32 {
+    if dt <= 0.0 || scratch.particles != store.len() {
+        return store.vel.iter().map(|v| v.length_squared()).fold(0.0, f32::max).sqrt();
+    }
+    let inv_dt = 1.0 / dt;
+    {
+        let ParticleStore { pos, vel, prev, density, inv_density, .. } = store;
+        let (pos, prev, density) = (&pos[..], &prev[..], &density[..]);
+        for_chunks2(threads, &mut vel[..], &mut inv_density[..], |first, v, inv| {
+            for (n, (v, inv)) in v.iter_mut().zip(inv.iter_mut()).enumerate() {
+                let i = first + n;
+                *v = (pos[i] - prev[i]) * inv_dt;
+                // ρ ≥ m W(0) > 0 from the self term, so this is safe.
+                *inv = 1.0 / density[i];
+            }
+        });
+    }
+    let (m, rho0) = (params.mass, params.rest_density);
+    let s = scratch;
+    if pbf.vorticity > 0.0 {
+        let ParticleStore { vel, inv_density, pressure_term, acc, .. } = store;
+        let (vel_ro, inv) = (&vel[..], &inv_density[..]);
+        // ω_i = Σ_j (m/ρ_j) (v_j − v_i) × ∇W_ij, a scalar in 2D (grad holds (m/ρ₀)∇W).
+        map_chunks(threads, &mut pressure_term[..], |first, out| {
+            let blk = s.block(first);
+            for (n, w) in out.iter_mut().enumerate() {
+                let i = first + n;
+                let mut omega = 0.0;
+                for p in blk.pairs(n) {
+                    let j = blk.list[p] as usize;
+                    omega += (vel_ro[j] - vel_ro[i]).perp_dot(blk.grad(p)) * (rho0 * inv[j]);
+                }
+                *w = omega;
+            }
+        });
+        let omega = &pressure_term[..];
+        let strength = pbf.vorticity;
+        // The new velocities go to `acc`, which then trades places with `vel`.
+        map_chunks(threads, &mut acc[..], |first, out| {
+            let blk = s.block(first);
+            for (n, v) in out.iter_mut().enumerate() {
+                let i = first + n;
+                let mut eta = Vec2::ZERO;
+                for p in blk.pairs(n) {
+                    let j = blk.list[p] as usize;
+                    eta += blk.grad(p) * (omega[j].abs() * rho0 * inv[j]);
+                }
+                let n_hat = eta.normalize_or_zero();
+                // N × ω ẑ in the plane.
+                *v = vel_ro[i] + Vec2::new(n_hat.y, -n_hat.x) * (strength * omega[i] * dt);
+            }
+        });
+        std::mem::swap(vel, acc);
+    }
+    if pbf.xsph > 0.0 {
+        let c = pbf.xsph.clamp(0.0, 1.0);
+        let wall_drag = pbf.wall_drag.clamp(0.0, 1.0);
+        let ParticleStore { vel, inv_density, acc, .. } = store;
+        let (vel_ro, inv) = (&vel[..], &inv_density[..]);
+        map_chunks(threads, &mut acc[..], |first, out| {
+            let blk = s.block(first);
+            for (n, v) in out.iter_mut().enumerate() {
+                let i = first + n;
+                let mut sum = Vec2::ZERO;
+                for p in blk.pairs(n) {
+                    let j = blk.list[p] as usize;
+                    sum += (vel_ro[j] - vel_ro[i]) * (blk.w[p] * m * inv[j]);
+                }
+                // The walls' kernel share counts as fluid at rest: a no-slip drag.
+                sum -= vel_ro[i] * (blk.boundary[n].share * wall_drag);
+                *v = vel_ro[i] + sum * c;
+            }
+        });
+        std::mem::swap(vel, acc);
+    }
+    store.vel.iter().map(|v| v.length_squared()).fold(0.0, f32::max).sqrt()
+}

@@ -1,0 +1,62 @@
+//! How the passes spread over threads. Every pass is a chunk kernel over contiguous slots, run
+//! in slot order on one thread or on rayon's pool; results come back in chunk order, so a
+//! threaded run is bit-identical to a single-threaded one.
+
+use rayon::prelude::*;
+
+/// Particles per parallel work item: large enough to amortise scheduling, small enough to balance.
+pub const CHUNK: usize = 256;
+
+/// Threads a pass runs on.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Threads {
+    /// One thread, in slot order.
+    Single,
+    /// rayon's global pool.
+    #[default]
+    Rayon,
+}
+
+impl Threads {
+    /// Rayon when `parallel`, else one thread.
+    pub fn parallel(parallel: bool) -> Self {
+        if parallel { Self::Rayon } else { Self::Single }
+    }
+
+    /// Runs `f`, whose passes use these threads, on one of the pool's threads: a pass started from
+    /// outside the pool hands its work over and sleeps until it is done, and a dozen of those a
+    /// substep cost more than the passes' own scheduling.
+    pub fn run<R: Send>(self, f: impl FnOnce() -> R + Send) -> R {
+        match self {
+            Threads::Single => f(),
+            Threads::Rayon => rayon::scope(|_| f()),
+        }
+    }
+}
+
+/// Runs `f(first_slot, chunk)` over chunks of `a` and returns the results in chunk order, so
+/// anything summed from them is summed in the same order on any number of threads.
+pub fn map_chunks<A: Send, R: Send>(threads: Threads, a: &mut [A], f: impl Fn(usize, &mut [A]) -> R + Sync) -> Vec<R> {
+    match threads {
+        Threads::Single => a.chunks_mut(CHUNK).enumerate().map(|(c, a)| f(c * CHUNK, a)).collect(),
+        Threads::Rayon => a.par_chunks_mut(CHUNK).enumerate().map(|(c, a)| f(c * CHUNK, a)).collect(),
+    }
+}
+
+/// Runs `f(first_slot, a_chunk, b_chunk)` over matching chunks of two equal-length slices.
+pub fn for_chunks2<A: Send, B: Send>(
+    threads: Threads,
+    a: &mut [A],
+    b: &mut [B],
+    f: impl Fn(usize, &mut [A], &mut [B]) + Sync,
+) {
+    debug_assert_eq!(a.len(), b.len());
+    match threads {
+        Threads::Single => {
+            a.chunks_mut(CHUNK).zip(b.chunks_mut(CHUNK)).enumerate().for_each(|(c, (a, b))| f(c * CHUNK, a, b))
+        }
+        Threads::Rayon => {
+            a.par_chunks_mut(CHUNK).zip(b.par_chunks_mut(CHUNK)).enumerate().for_each(|(c, (a, b))| f(c * CHUNK, a, b))
+        }
+    }
+}

@@ -1,0 +1,170 @@
+//! The debug view: the particles as dots coloured by speed, density or pressure. One mesh entity
+//! whose quads read their positions from a storage buffer rewritten each frame, so there is one
+//! draw call however many particles.
+
+use super::{ViewMode, ViewSystems, WaterLook, shown};
+use crate::plugins::fluid_plugin::{FluidConfig, FluidDomain, Particles};
+use bevy::asset::{RenderAssetUsages, load_internal_asset, uuid_handle};
+use bevy::camera::visibility::NoFrustumCulling;
+use bevy::mesh::{Indices, PrimitiveTopology};
+use bevy::prelude::*;
+use bevy::render::render_resource::AsBindGroup;
+use bevy::render::storage::ShaderBuffer;
+use bevy::shader::ShaderRef;
+use bevy::sprite_render::{Material2d, Material2dPlugin};
+
+/// Particles the first buffer holds; it doubles whenever the fluid outgrows it.
+const INITIAL_CAPACITY: usize = 8192;
+
+/// Where unused quads are parked (m): far outside any view, so they cost no fragments.
+const PARKED: f32 = 1.0e7;
+
+const PARTICLE_SHADER: Handle<Shader> = uuid_handle!("5b3c3f0e-6d0c-4f3e-9a51-1f7a2b0c9d11");
+
+/// Draws particle quads from the storage buffer as debug dots.
+#[derive(Asset, TypePath, AsBindGroup, Clone, Debug)]
+struct ParticleMaterial {
+    /// Dot radius (m).
+    #[uniform(0)]
+    radius: f32,
+    #[storage(1, read_only)]
+    particles: Handle<ShaderBuffer>,
+}
+
+impl Material2d for ParticleMaterial {
+    fn vertex_shader() -> ShaderRef {
+        PARTICLE_SHADER.into()
+    }
+
+    fn fragment_shader() -> ShaderRef {
+        PARTICLE_SHADER.into()
+    }
+}
+
+/// The dots' handles.
+#[derive(Resource, Debug)]
+struct DotsView {
+    capacity: usize,
+    buffer: Handle<ShaderBuffer>,
+    material: Handle<ParticleMaterial>,
+    entity: Entity,
+}
+
+/// The debug dots.
+pub(super) fn plugin(app: &mut App) {
+    load_internal_asset!(app, PARTICLE_SHADER, "../../assets/shaders/particles.wgsl", Shader::from_wgsl);
+    app.add_plugins(Material2dPlugin::<ParticleMaterial>::default()).add_systems(Startup, setup).add_systems(
+        Update,
+        (upload_dots.run_if(not(resource_equals(ViewMode::Water))), show_dots).in_set(ViewSystems::Draw),
+    );
+}
+
+/// The static quad mesh: four corners per particle, each carrying its particle's index in z.
+fn quad_mesh(capacity: usize) -> Mesh {
+    let corners = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]];
+    let mut positions = Vec::with_capacity(4 * capacity);
+    let mut indices = Vec::with_capacity(6 * capacity);
+    for i in 0..capacity {
+        // f32 holds every index below 2^24 exactly, far more particles than the view will see.
+        positions.extend(corners.iter().map(|c: &[f32; 2]| [c[0], c[1], i as f32]));
+        let base = 4 * i as u32;
+        indices.extend([base, base + 1, base + 2, base, base + 2, base + 3]);
+    }
+    Mesh::new(PrimitiveTopology::TriangleList, RenderAssetUsages::RENDER_WORLD)
+        .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, positions)
+        .with_inserted_indices(Indices::U32(indices))
+}
+
+fn setup(
+    mut commands: Commands,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut buffers: ResMut<Assets<ShaderBuffer>>,
+    mut materials: ResMut<Assets<ParticleMaterial>>,
+) {
+    let capacity = INITIAL_CAPACITY;
+    let buffer = buffers.add(ShaderBuffer::new(&vec![0u8; capacity * 16], RenderAssetUsages::default()));
+    let material = materials.add(ParticleMaterial { radius: 0.0, particles: buffer.clone() });
+    let entity = commands
+        .spawn((
+            Name::new("particle dots"),
+            Mesh2d(meshes.add(quad_mesh(capacity))),
+            MeshMaterial2d(material.clone()),
+            NoFrustumCulling,
+            Transform::from_xyz(0.0, 0.0, 0.5),
+            Visibility::Hidden,
+        ))
+        .id();
+    commands.insert_resource(DotsView { capacity, buffer, material, entity });
+}
+
+/// The debug scalar of one particle in 0..1.
+fn debug_scalar(mode: ViewMode, speed: f32, density: f32, pressure: f32, rest: f32, pressure_scale: f32) -> f32 {
+    let t = match mode {
+        ViewMode::Water | ViewMode::Speed => speed / 4.0,
+        ViewMode::Density => 0.5 + 10.0 * (density / rest - 1.0),
+        ViewMode::Pressure => pressure / pressure_scale,
+    };
+    if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 }
+}
+
+/// Writes the particles into the dots' storage buffer (growing it when needed) and their
+/// radius into the material.
+#[allow(clippy::too_many_arguments)]
+fn upload_dots(
+    particles: Res<Particles>,
+    config: Res<FluidConfig>,
+    domain: Res<FluidDomain>,
+    look: Res<WaterLook>,
+    mode: Res<ViewMode>,
+    mut view: ResMut<DotsView>,
+    mut buffers: ResMut<Assets<ShaderBuffer>>,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut materials: ResMut<Assets<ParticleMaterial>>,
+    mut dots: Query<&mut Mesh2d>,
+) {
+    let n = particles.len();
+    let view = &mut *view;
+    if n > view.capacity {
+        view.capacity = n.next_power_of_two();
+        if let Ok(mut m) = dots.get_mut(view.entity) {
+            m.0 = meshes.add(quad_mesh(view.capacity));
+        }
+        buffers.remove(&view.buffer);
+        view.buffer = buffers.add(ShaderBuffer::new(&vec![0u8; view.capacity * 16], RenderAssetUsages::default()));
+    }
+    let rest = config.rest_density.max(1e-3);
+    let pressure_scale = (rest * config.gravity.length() * domain.size().y).max(1.0);
+    // Written straight into the asset's bytes, reusing their allocation frame after frame.
+    if let Some(mut b) = buffers.get_mut(&view.buffer) {
+        let bytes = b.data.get_or_insert_default();
+        bytes.clear();
+        bytes.reserve(view.capacity * 16);
+        for i in 0..view.capacity {
+            let v = if i < n {
+                let speed = particles.vel[i].length();
+                let s = debug_scalar(*mode, speed, particles.density[i], particles.pressure[i], rest, pressure_scale);
+                [particles.pos[i].x, particles.pos[i].y, speed, s]
+            } else {
+                [PARKED, PARKED, 0.0, 0.0]
+            };
+            for x in v {
+                bytes.extend_from_slice(&x.to_le_bytes());
+            }
+        }
+    }
+    let radius = look.dot_radius.clamp(0.2, 2.0) * config.spacing.max(1e-4);
+    let stale = materials.get(&view.material).is_some_and(|m| m.particles != view.buffer || m.radius != radius);
+    if stale && let Some(mut m) = materials.get_mut(&view.material) {
+        m.radius = radius;
+        m.particles = view.buffer.clone();
+    }
+}
+
+/// Shows the dots in every view but the water.
+fn show_dots(mode: Res<ViewMode>, view: Res<DotsView>, mut visibility: Query<&mut Visibility>) {
+    if mode.is_changed()
+        && let Ok(mut v) = visibility.get_mut(view.entity)
+    {
+        *v = shown(*mode != ViewMode::Water);
+    }
+}
