@@ -17,7 +17,7 @@ use crate::sim::fluid::{Counters, StageParts};
 use crate::sim::geom::Aabb;
 use crate::sim::physics::Physics;
 use crate::sim::walls::WallSet;
-use bevy::ecs::schedule::{InternedScheduleLabel, ScheduleLabel, SingleThreadedExecutor};
+use bevy::ecs::schedule::{ScheduleLabel, SingleThreadedExecutor};
 use bevy::ecs::system::SystemParam;
 use bevy::platform::time::Instant;
 use bevy::prelude::*;
@@ -85,23 +85,10 @@ pub struct FluidCounters {
     pub wall_seconds: f64,
 }
 
-/// The fluid simulation: its resources, the substep schedule and its stages.
-pub struct FluidPlugin {
-    schedule: InternedScheduleLabel,
-}
-
-impl FluidPlugin {
-    /// The plugin with its fixed-step work in `schedule`.
-    pub fn new(schedule: impl ScheduleLabel) -> Self {
-        Self { schedule: schedule.intern() }
-    }
-}
-
-impl Default for FluidPlugin {
-    fn default() -> Self {
-        Self::new(FixedUpdate)
-    }
-}
+super::scheduled_plugin!(
+    /// The fluid simulation: its resources, the substep schedule and its stages.
+    FluidPlugin
+);
 
 impl Plugin for FluidPlugin {
     fn build(&self, app: &mut App) {

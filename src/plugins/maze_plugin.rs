@@ -13,7 +13,6 @@ use crate::sim::catalog::{POUR_PARTICLES, pour_layout, pour_scene};
 use crate::sim::maze::layout::MazeLayout;
 use crate::sim::maze::stats::MazeStats;
 use crate::sim::maze::{Maze, MazeSettings};
-use bevy::ecs::schedule::{InternedScheduleLabel, ScheduleLabel};
 use bevy::prelude::*;
 
 /// The maze to build: the core's [`MazeSettings`], unchanged. Values outside their bounds are
@@ -37,23 +36,10 @@ pub struct CurrentMaze {
     pub stats: MazeStats,
 }
 
-/// Maze regeneration.
-pub struct MazePlugin {
-    schedule: InternedScheduleLabel,
-}
-
-impl MazePlugin {
-    /// The plugin with its fixed-step work in `schedule`.
-    pub fn new(schedule: impl ScheduleLabel) -> Self {
-        Self { schedule: schedule.intern() }
-    }
-}
-
-impl Default for MazePlugin {
-    fn default() -> Self {
-        Self::new(FixedUpdate)
-    }
-}
+super::scheduled_plugin!(
+    /// Maze regeneration.
+    MazePlugin
+);
 
 impl Plugin for MazePlugin {
     fn build(&self, app: &mut App) {

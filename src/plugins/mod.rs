@@ -19,8 +19,35 @@ pub use maze_plugin::MazePlugin;
 pub use scene_plugin::ScenePlugin;
 pub use tool_plugin::ToolPlugin;
 
-use bevy::app::{FixedUpdate, PluginGroup, PluginGroupBuilder};
-use bevy::ecs::schedule::{InternedScheduleLabel, ScheduleLabel, SystemSet};
+use bevy::app::{PluginGroup, PluginGroupBuilder};
+use bevy::ecs::schedule::SystemSet;
+
+/// Declares a plugin that runs its fixed-step work in a schedule of the caller's choice:
+/// `new(schedule)`, and `Default` in `FixedUpdate`.
+macro_rules! scheduled_plugin {
+    ($(#[$meta:meta])* $name:ident) => {
+        $(#[$meta])*
+        pub struct $name {
+            schedule: bevy::ecs::schedule::InternedScheduleLabel,
+        }
+
+        impl $name {
+            /// The plugin with its fixed-step work in `schedule`.
+            pub fn new(schedule: impl bevy::ecs::schedule::ScheduleLabel) -> Self {
+                Self { schedule: bevy::ecs::schedule::ScheduleLabel::intern(&schedule) }
+            }
+        }
+
+        impl Default for $name {
+            /// In `FixedUpdate`.
+            fn default() -> Self {
+                Self::new(bevy::app::FixedUpdate)
+            }
+        }
+    };
+}
+
+pub(crate) use scheduled_plugin;
 
 /// What one fixed step of the simulation runs, chained in the plugins' schedule:
 /// 1. `Edit`: requested changes to the scene take shape (a regenerated maze's walls);
@@ -40,31 +67,17 @@ pub enum SimulationSystems {
     Substeps,
 }
 
-/// Every simulation plugin, each running its fixed-step work in one schedule.
-///
-/// ```no_run
-/// # use bevy::prelude::*;
-/// # use mazeflow::plugins::MazeflowPlugins;
-/// App::new().add_plugins((MinimalPlugins, MazeflowPlugins::default()));
-/// ```
-#[derive(Clone, Copy, Debug)]
-pub struct MazeflowPlugins {
-    schedule: InternedScheduleLabel,
-}
-
-impl MazeflowPlugins {
-    /// The plugins with their fixed-step work in `schedule`.
-    pub fn new(schedule: impl ScheduleLabel) -> Self {
-        Self { schedule: schedule.intern() }
-    }
-}
-
-impl Default for MazeflowPlugins {
-    /// In `FixedUpdate`.
-    fn default() -> Self {
-        Self::new(FixedUpdate)
-    }
-}
+scheduled_plugin!(
+    /// Every simulation plugin, each running its fixed-step work in one schedule.
+    ///
+    /// ```no_run
+    /// # use bevy::prelude::*;
+    /// # use mazeflow::plugins::MazeflowPlugins;
+    /// App::new().add_plugins((MinimalPlugins, MazeflowPlugins::default()));
+    /// ```
+    #[derive(Clone, Copy, Debug)]
+    MazeflowPlugins
+);
 
 impl PluginGroup for MazeflowPlugins {
     fn build(self) -> PluginGroupBuilder {

@@ -11,7 +11,6 @@ use super::fluid_plugin::{
 use crate::sim::scene::Scene;
 use crate::sim::scene::sources::Sources;
 use crate::sim::simulation::Simulation;
-use bevy::ecs::schedule::{InternedScheduleLabel, ScheduleLabel};
 use bevy::prelude::*;
 
 /// The scene's emitters and sinks with their counts (the core's [`Sources`]).
@@ -22,23 +21,10 @@ pub struct SceneSources(pub Sources);
 #[derive(Resource, Debug, Clone, Deref)]
 pub struct ActiveScene(pub Scene);
 
-/// Scene loading and sources.
-pub struct ScenePlugin {
-    schedule: InternedScheduleLabel,
-}
-
-impl ScenePlugin {
-    /// The plugin with its fixed-step work in `schedule`.
-    pub fn new(schedule: impl ScheduleLabel) -> Self {
-        Self { schedule: schedule.intern() }
-    }
-}
-
-impl Default for ScenePlugin {
-    fn default() -> Self {
-        Self::new(FixedUpdate)
-    }
-}
+super::scheduled_plugin!(
+    /// Scene loading and sources.
+    ScenePlugin
+);
 
 impl Plugin for ScenePlugin {
     fn build(&self, app: &mut App) {

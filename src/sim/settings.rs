@@ -92,33 +92,9 @@ impl Setting for Vec2 {
 /// The bounds of a setting any value of its type may take: a choice's variants, a switch.
 pub const ANY: () = ();
 
-impl Setting for bool {
-    type Bounds = ();
-
-    fn within(self, _: &()) -> bool {
-        true
-    }
-
-    fn clamp_to(self, _: &(), _fallback: Self) -> Self {
-        self
-    }
-
-    fn describe(_: &()) -> String {
-        "true or false".into()
-    }
-}
-
-/// A choice among named values: every variant is allowed.
-pub trait Choice: Copy + PartialEq + 'static {
-    /// Every variant, in the order menus list them.
-    const ALL: &'static [Self];
-    /// The name scene files and the command line use.
-    fn name(self) -> &'static str;
-}
-
-/// Implements [`Setting`] and `Display` for a [`Choice`] enum.
-macro_rules! choice_setting {
-    ($t:ty) => {
+/// Implements [`Setting`] for a type every value of which is allowed, described as `$what`.
+macro_rules! any_value_setting {
+    ($t:ty, $what:expr) => {
         impl $crate::sim::settings::Setting for $t {
             type Bounds = ();
 
@@ -131,13 +107,32 @@ macro_rules! choice_setting {
             }
 
             fn describe(_: &()) -> String {
-                let names: Vec<&str> = <$t as $crate::sim::settings::Choice>::ALL
-                    .iter()
-                    .map(|c| $crate::sim::settings::Choice::name(*c))
-                    .collect();
-                format!("one of {}", names.join(", "))
+                $what
             }
         }
+    };
+}
+
+any_value_setting!(bool, "true or false".into());
+
+/// A choice among named values: every variant is allowed.
+pub trait Choice: Copy + PartialEq + 'static {
+    /// Every variant, in the order menus list them.
+    const ALL: &'static [Self];
+    /// The name scene files and the command line use.
+    fn name(self) -> &'static str;
+}
+
+/// Implements [`Setting`] and `Display` for a [`Choice`] enum.
+macro_rules! choice_setting {
+    ($t:ty) => {
+        $crate::sim::settings::any_value_setting!($t, {
+            let names: Vec<&str> = <$t as $crate::sim::settings::Choice>::ALL
+                .iter()
+                .map(|c| $crate::sim::settings::Choice::name(*c))
+                .collect();
+            format!("one of {}", names.join(", "))
+        });
 
         impl std::fmt::Display for $t {
             fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -147,7 +142,7 @@ macro_rules! choice_setting {
     };
 }
 
-pub(crate) use choice_setting;
+pub(crate) use {any_value_setting, choice_setting};
 
 /// Declares a settings struct: each field with its doc, type, default and bounds. Generates the
 /// struct (each field's doc ending with its bounds and default), `Default`, a bounds struct of the

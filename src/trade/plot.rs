@@ -39,14 +39,20 @@ pub fn frontier(rows: &[TradeRow], particles: usize, metric: impl Fn(&TradeRow) 
         .collect()
 }
 
-/// The frontier as a staircase: each run's error holds until a costlier run lowers it.
-fn staircase(front: &[(f64, f64)]) -> Vec<(f64, f64)> {
-    let mut out = Vec::with_capacity(2 * front.len());
+/// The frontier as a staircase: each run's error holds until a costlier run lowers it, and the
+/// last holds on to `right` (the best any larger budget buys).
+fn staircase(front: &[(f64, f64)], right: f64) -> Vec<(f64, f64)> {
+    let mut out = Vec::with_capacity(2 * front.len() + 1);
     for (k, &(c, m)) in front.iter().enumerate() {
         if k > 0 {
             out.push((c, front[k - 1].1));
         }
         out.push((c, m));
+    }
+    if let Some(&(c, m)) = front.last()
+        && right > c
+    {
+        out.push((right, m));
     }
     out
 }
@@ -90,7 +96,7 @@ pub fn plot_png(rows: &[TradeRow], path: &Path) -> Result<(), String> {
                 .map_err(|e| e.to_string())?;
             for (k, &n) in counts.iter().enumerate() {
                 let colour = count_colour(k);
-                let line = staircase(&frontier(rows, n, |r| metric(r).min(top)));
+                let line = staircase(&frontier(rows, n, |r| metric(r).min(top)), hi);
                 chart
                     .draw_series(LineSeries::new(line.iter().map(|&(c, m)| (c.max(1e-3), m)), colour.stroke_width(2)))
                     .map_err(|e| e.to_string())?
@@ -175,7 +181,7 @@ mod tests {
         ];
         let f = frontier(&rows, 2000, TradeRow::front_error);
         assert_eq!(f, [(1.0, 0.10), (3.0, 0.02), (4.0, 0.01)]);
-        assert_eq!(staircase(&f), [(1.0, 0.10), (3.0, 0.10), (3.0, 0.02), (4.0, 0.02), (4.0, 0.01)]);
+        assert_eq!(staircase(&f, 5.0), [(1.0, 0.10), (3.0, 0.10), (3.0, 0.02), (4.0, 0.02), (4.0, 0.01), (5.0, 0.01)]);
     }
 
     #[test]

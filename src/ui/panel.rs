@@ -244,7 +244,12 @@ fn fluid_section(ui: &mut egui::Ui, fluid: &mut Physics, emitters: &mut [Emitter
             ui.add(egui::Slider::new(&mut fluid.cfl, b.cfl).text("CFL (h/step)"));
             ui.add(egui::Slider::new(&mut fluid.xsph, b.xsph).text("XSPH viscosity"));
             ui.add(egui::Slider::new(&mut fluid.relaxation, b.relaxation).logarithmic(true).text("softness ε"));
-            ui.add(egui::Slider::new(&mut fluid.vorticity, b.vorticity).logarithmic(true).text("vorticity"));
+            ui.add(
+                egui::Slider::new(&mut fluid.vorticity, b.vorticity)
+                    .logarithmic(true)
+                    .max_decimals(3)
+                    .text("vorticity"),
+            );
         } else {
             ui.add(egui::Slider::new(&mut fluid.viscosity, b.viscosity).logarithmic(true).text("viscosity (Pa·s)"));
             ui.add(egui::Slider::new(&mut fluid.k_gas, b.k_gas).logarithmic(true).text("stiffness (Pa)"));
