@@ -46,6 +46,9 @@ pub struct Summary {
     pub capped_steps: u64,
     /// Substeps the PBF governor halved (a density or speed bound broke).
     pub governor_halvings: u64,
+    /// Particle-substeps whose path touched a wall, by the independent crossing check: 0 unless
+    /// water leaked through a wall.
+    pub crossed: u64,
     /// Wall-clock seconds spent stepping.
     pub wall_seconds: f64,
     /// Σ particles over substeps per wall second.
@@ -132,6 +135,7 @@ pub fn summarize(world: &World, scene: &str, wall_seconds: f64) -> Summary {
         substeps: c.substeps,
         capped_steps: c.capped_steps,
         governor_halvings: c.halvings,
+        crossed: c.crossed,
         wall_seconds,
         particle_steps_per_second: if wall_seconds > 0.0 { c.particle_steps as f64 / wall_seconds } else { 0.0 },
         stats,

@@ -9,6 +9,7 @@
 //! | [`ui`] | `UiPlugin`: the egui panel, keys and pointer tools (feature `app`) |
 //! | [`demo`] | the windowed demo (feature `app`) |
 //! | [`headless`] | the window-less runner behind `mazeflow headless` (feature `app`) |
+//! | [`soak`] | a long run with regenerations, checked every frame: `mazeflow soak` (feature `app`) |
 //! | [`cli`] | the command line (feature `app`) |
 #![warn(missing_docs)]
 
@@ -23,6 +24,8 @@ pub mod demo;
 pub mod headless;
 #[cfg(feature = "app")]
 pub mod plugins;
+#[cfg(feature = "app")]
+pub mod soak;
 #[cfg(feature = "app")]
 pub mod ui;
 #[cfg(feature = "app")]

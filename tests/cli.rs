@@ -180,3 +180,15 @@ fn trade_refuses_bad_counts_and_missing_directories() {
     assert_one_line_error(&["trade", "--particles", "10"], "100..=200000");
     assert_one_line_error(&["trade", "--out", "/nonexistent/dir"], "existing directory");
 }
+
+#[test]
+fn a_short_soak_checks_every_frame_and_reports() {
+    let o = mazeflow(&["soak", "--seconds", "3", "--every", "0.5", "--particles", "800", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value =
+        serde_json::from_str(String::from_utf8_lossy(&o.stdout).lines().last().unwrap()).unwrap();
+    assert_eq!((v["frames"].as_u64(), v["regenerations"].as_u64()), (Some(180), Some(6)), "{v}");
+    assert_eq!(v["live"].as_u64().unwrap(), v["emitted"].as_u64().unwrap() - v["drained"].as_u64().unwrap());
+    assert!(v["max_live"].as_u64().unwrap() <= 800);
+    assert_one_line_error(&["soak", "--every", "0"], "--every");
+}

@@ -6,6 +6,7 @@ use crate::headless::{self, RunOptions};
 use crate::sim::catalog::{self, POUR, POUR_PARTICLES, pour_layout, pour_scene};
 use crate::sim::maze::{Maze, MazeSettings};
 use crate::sim::scene::{MAX_PARTICLES, PARTICLE_COUNT, Scene};
+use crate::soak::{SoakOptions, soak};
 use crate::trade;
 use std::path::Path;
 
@@ -26,6 +27,9 @@ pub(super) fn run(cli: Cli) -> Result<(), String> {
         }
         Some(Command::Headless { scene, seconds, json, dump, single_thread }) => {
             headless_command(load(&scene)?, seconds, json, dump.as_deref(), single_thread)
+        }
+        Some(Command::Soak { scene, seconds, every, json, single_thread }) => {
+            soak_command(load(&scene)?, scene.maze.settings()?, seconds, every, json, single_thread)
         }
         Some(Command::Maze { maze, format }) => maze_command(&maze.settings()?, format),
         Some(Command::Trade { particles, out }) => trade_command(&particles, &out),
@@ -89,6 +93,39 @@ fn headless_command(
     );
     if json {
         println!("{}", serde_json::to_string(&summary).map_err(|e| e.to_string())?);
+    }
+    Ok(())
+}
+
+/// Soaks `scene`, regenerating `maze` every `every` seconds, and reports.
+fn soak_command(
+    scene: Scene,
+    maze: MazeSettings,
+    seconds: f64,
+    every: f64,
+    json: bool,
+    single_thread: bool,
+) -> Result<(), String> {
+    eprintln!("mazeflow soak: scene '{}', {seconds} s, a new maze every {every} s", scene.name);
+    let opts = SoakOptions { scene, maze, seconds, every, parallel: !single_thread, progress: true };
+    let r = soak(&opts)?;
+    eprintln!(
+        "{:.0} s simulated in {:.0} s: {} frames checked, {} mazes, up to {} live ({} at the end), {} emitted, {} drained, {} relocated; resident memory {:.1} MiB after the first maze, at most {:.1}, {:.1} at the end",
+        r.sim_seconds,
+        r.wall_seconds,
+        r.frames,
+        r.regenerations,
+        r.max_live,
+        r.live,
+        r.emitted,
+        r.drained,
+        r.relocated,
+        r.rss_first_kib as f64 / 1024.0,
+        r.rss_max_kib as f64 / 1024.0,
+        r.rss_end_kib as f64 / 1024.0
+    );
+    if json {
+        println!("{}", serde_json::to_string(&r).map_err(|e| e.to_string())?);
     }
     Ok(())
 }

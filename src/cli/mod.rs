@@ -106,6 +106,26 @@ enum Command {
         #[arg(long, default_value = ".")]
         out: PathBuf,
     },
+    /// Run a scene for a long time with the maze regenerated at an interval, checking every
+    /// frame that no particle is lost, crosses a wall, escapes or turns non-finite.
+    #[command(allow_negative_numbers = true)]
+    Soak {
+        /// What to simulate.
+        #[command(flatten)]
+        scene: SceneArgs,
+        /// Simulated seconds to run (0 < S <= 10000).
+        #[arg(long, default_value_t = 600.0, value_parser = seconds)]
+        seconds: f64,
+        /// Simulated seconds between regenerations (0 < S <= 10000).
+        #[arg(long, default_value_t = 0.5, value_parser = seconds)]
+        every: f64,
+        /// Print the report as one JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+        /// Run every pass on one thread.
+        #[arg(long)]
+        single_thread: bool,
+    },
     /// Generate a maze and print it with its statistics.
     #[command(allow_negative_numbers = true)]
     Maze {

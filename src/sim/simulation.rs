@@ -25,7 +25,7 @@ impl Simulation {
         let mut store = ParticleStore::default();
         for block in &scene.fluid {
             for p in scene.lattice(block) {
-                if !walls.is_blocked(p) {
+                if walls.is_free(p) {
                     store.push(p, Vec2::ZERO);
                 }
             }

@@ -135,6 +135,7 @@ fn stats_section(ui: &mut egui::Ui, m: &FrameMeter, c: &FluidCounters, s: &Scene
                 ),
             );
             row("max speed", format!("{:.2} m/s", m.stats.max_speed));
+            row("escaped / crossed", format!("{} / {}", m.stats.escaped, c.crossed));
             row("exit flow", format!("{:.0} particles/s", s.flow_rate));
             row("emitted / drained", format!("{} / {}", s.emitted, s.drained));
             row("simulated", format!("{:.1} s{}", c.sim_time, if time.is_paused() { " (paused)" } else { "" }));

@@ -72,6 +72,9 @@ pub struct Counters {
     pub last_substeps: u32,
     /// Substeps the PBF governor halved.
     pub halvings: u64,
+    /// Particle-substeps whose path touched a wall, by the independent crossing check (0 unless
+    /// the collision response let one through).
+    pub crossed: u64,
     /// Times the wall collider was rebuilt.
     pub wall_rebuilds: u64,
     /// Particles moved out of walls that appeared on top of them.
@@ -128,7 +131,7 @@ impl StageParts<'_> {
             Stage::Density => counters.halvings += u64::from(solver.density(env, store, clock)),
             Stage::Forces => solver.forces(env, store, clock),
             Stage::Integrate => solver.integrate(env, store, clock),
-            Stage::Collide => collide(*threads, store, walls, solver.physics()),
+            Stage::Collide => counters.crossed += collide(*threads, store, walls, solver.physics()),
         }
     }
 }
@@ -139,16 +142,22 @@ pub fn build_hash(store: &mut ParticleStore, grid: &mut SpatialHash) {
     store.reorder(grid.order());
 }
 
-/// Stage 5: moves every particle along its path from `prev` to `pos` as the walls allow.
-fn collide(threads: Threads, store: &mut ParticleStore, walls: &WallSet, physics: &Physics) {
+/// Stage 5: moves every particle along its path from `prev` to `pos` as the walls allow, and
+/// returns how many paths the independent check found touching a wall.
+fn collide(threads: Threads, store: &mut ParticleStore, walls: &WallSet, physics: &Physics) -> u64 {
     let response = physics.wall_response();
     let ParticleStore { pos, vel, prev, .. } = store;
     let prev = &prev[..];
-    threads::for_chunks2(threads, &mut pos[..], &mut vel[..], |start, x, v| {
+    let crossed = threads::map_chunks2(threads, &mut pos[..], &mut vel[..], |start, x, v| {
+        let mut crossed = 0u64;
         for (k, (x, v)) in x.iter_mut().zip(v.iter_mut()).enumerate() {
-            (*x, *v) = walls.collide(prev[start + k], *x, *v, response);
+            let ((p, u), path) = walls.collide_path(prev[start + k], *x, *v, response);
+            (*x, *v) = (p, u);
+            crossed += u64::from(walls.crossing().path_crosses(path.points()));
         }
+        crossed
     });
+    crossed.into_iter().sum()
 }
 
 /// A whole fluid owned in one place: the core driver the sweep, the benchmarks and the core's

@@ -43,20 +43,34 @@ pub fn map_chunks<A: Send, R: Send>(threads: Threads, a: &mut [A], f: impl Fn(us
     }
 }
 
-/// Runs `f(first_slot, a_chunk, b_chunk)` over matching chunks of two equal-length slices.
+/// Runs `f(first_slot, a_chunk, b_chunk)` over matching chunks of two equal-length slices and
+/// returns the results in chunk order.
+pub fn map_chunks2<A: Send, B: Send, R: Send>(
+    threads: Threads,
+    a: &mut [A],
+    b: &mut [B],
+    f: impl Fn(usize, &mut [A], &mut [B]) -> R + Sync,
+) -> Vec<R> {
+    debug_assert_eq!(a.len(), b.len());
+    match threads {
+        Threads::Single => {
+            a.chunks_mut(CHUNK).zip(b.chunks_mut(CHUNK)).enumerate().map(|(c, (a, b))| f(c * CHUNK, a, b)).collect()
+        }
+        Threads::Rayon => a
+            .par_chunks_mut(CHUNK)
+            .zip(b.par_chunks_mut(CHUNK))
+            .enumerate()
+            .map(|(c, (a, b))| f(c * CHUNK, a, b))
+            .collect(),
+    }
+}
+
+/// [`map_chunks2`] for passes that return nothing.
 pub fn for_chunks2<A: Send, B: Send>(
     threads: Threads,
     a: &mut [A],
     b: &mut [B],
     f: impl Fn(usize, &mut [A], &mut [B]) + Sync,
 ) {
-    debug_assert_eq!(a.len(), b.len());
-    match threads {
-        Threads::Single => {
-            a.chunks_mut(CHUNK).zip(b.chunks_mut(CHUNK)).enumerate().for_each(|(c, (a, b))| f(c * CHUNK, a, b))
-        }
-        Threads::Rayon => {
-            a.par_chunks_mut(CHUNK).zip(b.par_chunks_mut(CHUNK)).enumerate().for_each(|(c, (a, b))| f(c * CHUNK, a, b))
-        }
-    }
+    map_chunks2(threads, a, b, f);
 }

@@ -54,7 +54,7 @@ impl EmitterState {
             let shift = if (k / nx) % 2 == 1 { 0.25 } else { -0.25 };
             let p = area.min + Vec2::new(((k % nx) as f32 + 0.5 + shift) * spacing, ((k / nx) as f32 + 0.5) * spacing);
             let p = p.clamp(area.min, area.max);
-            if !walls.is_blocked(p) && nearby.iter().all(|q| q.distance_squared(p) >= clear * clear) {
+            if walls.is_free(p) && nearby.iter().all(|q| q.distance_squared(p) >= clear * clear) {
                 store.push(p, self.emitter.velocity);
                 nearby.push(p);
                 added += 1;

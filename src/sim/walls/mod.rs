@@ -1,9 +1,12 @@
 //! Static axis-aligned walls and the domain box: a lookup grid that finds the walls near a point
-//! (so no cost grows with the number of walls), the kernel share they hide ([`share`]) and the
-//! swept collision that keeps particles out of them ([`collide`]).
+//! (so no cost grows with the number of walls), the kernel share they hide ([`share`]), the
+//! swept collision that keeps particles out of them ([`collide`]) and the independent check that
+//! none got through ([`crossing`]). Overlapping walls count as their union ([`union`]).
 
 pub mod collide;
+pub mod crossing;
 pub mod share;
+pub mod union;
 
 use super::fluid::grid::clamped_cell;
 use super::fluid::kernels::Kernels;
@@ -35,7 +38,14 @@ pub struct BoundaryTerms {
 /// The walls and domain of a scene, with a grid that finds the walls near a point.
 #[derive(Clone, Debug)]
 pub struct WallSet {
+    /// The walls as given, sorted.
+    given: Vec<Aabb>,
+    /// The same walls with overlapping clusters replaced by disjoint pieces of their union.
     walls: Vec<Aabb>,
+    /// Each of `walls` grown by the offset: particles rest outside their open interiors.
+    bands: Vec<Aabb>,
+    /// The independent check that no path touched a wall.
+    crossing: crossing::CrossingCheck,
     domain: Aabb,
     /// The domain shrunk by the offset: where a free particle may be.
     inner: Aabb,
@@ -56,7 +66,8 @@ impl WallSet {
     /// Walls inside `domain`, looked up through cells of about `cell` metres (pass the kernel
     /// support h: each cell then lists every wall within h of it); particles are kept `offset`
     /// metres off every surface. The walls are sorted, so the same set given in any order (a
-    /// query over wall entities, say) gives the same sums to the last bit.
+    /// query over wall entities, say) gives the same sums to the last bit, and walls that overlap
+    /// count as their union.
     pub fn new(domain: Aabb, mut walls: Vec<Aabb>, cell: f32, offset: f32) -> Self {
         walls.sort_by(|a, b| {
             let key = |r: &Aabb| [r.min.x, r.min.y, r.max.x, r.max.y];
@@ -74,8 +85,13 @@ impl WallSet {
         }
         let nx = (size.x / cell).ceil() as usize + 1;
         let ny = (size.y / cell).ceil() as usize + 1;
+        let (pieces, _) = union::disjoint(&walls);
+        let bands = pieces.iter().map(|w| w.inflate(offset)).collect();
         let mut set = Self {
-            walls,
+            crossing: crossing::CrossingCheck::new(domain, &walls, cell),
+            given: walls,
+            walls: pieces,
+            bands,
             domain,
             inner: Aabb { min: domain.min + Vec2::splat(offset), max: domain.max - Vec2::splat(offset) },
             offset,
@@ -105,12 +121,12 @@ impl WallSet {
 
     /// The same walls laid out for `physics` (its h and spacing).
     pub fn for_new_physics(&self, physics: &Physics) -> Self {
-        Self::for_physics(self.domain, self.walls.clone(), physics)
+        Self::for_physics(self.domain, self.given.clone(), physics)
     }
 
-    /// The walls, sorted.
-    pub fn walls(&self) -> &[Aabb] {
-        &self.walls
+    /// The independent check that no path touched a wall.
+    pub fn crossing(&self) -> &crossing::CrossingCheck {
+        &self.crossing
     }
 
     /// Moves every particle that sits where none may be (a wall just appeared on it) to the
@@ -203,10 +219,10 @@ impl WallSet {
 
     /// The boundary's part of particle `p`'s kernel sums: the kernel share lying outside the
     /// domain or inside a wall, each taken as fluid at rest. Shares are exact per rectangle
-    /// ([`share::rect_share`]), so the total is continuous and its gradient is exactly the
-    /// push; walls are assumed not to overlap (overlaps would count twice; the maze lays its
-    /// walls out disjoint). The no-slip drag takes each wall as a flat one at its distance.
-    /// Needs the wall grid's cell to be at least h (see [`WallSet::new`]).
+    /// ([`share::rect_share`]) and summed over disjoint pieces, so the total is the share of the
+    /// walls' union, continuous, and its gradient is exactly the push. The no-slip drag takes
+    /// each wall as a flat one at its distance. Needs the wall grid's cell to be at least h (see
+    /// [`WallSet::new`]).
     pub fn boundary_terms(&self, p: Vec2, kernels: &Kernels) -> BoundaryTerms {
         let h = kernels.h;
         let mut t = BoundaryTerms::default();
