@@ -4,7 +4,7 @@
 use crate::plugins::MazeflowPlugins;
 use crate::plugins::fluid_plugin::{FluidCounters, Particles, SimThreads, measure};
 use crate::plugins::scene_plugin::{SceneSources, load_scene};
-use crate::sim::fluid::stats::FluidStats;
+use crate::sim::fluid::stats::{FluidStats, ROBUST_FRONT, front};
 use crate::sim::fluid::threads::Threads;
 use crate::sim::scene::Scene;
 use bevy::platform::time::Instant;
@@ -57,8 +57,10 @@ pub struct Summary {
     /// non-finite counts (flattened into the JSON object).
     #[serde(flatten)]
     pub stats: FluidStats,
-    /// Rightmost particle x (m): the surge front of a dam break; `null` with no particles.
+    /// Rightmost particle x (m), which a single splash decides; `null` with no particles.
     pub front_x: Option<f32>,
+    /// The 99.5th percentile of the particles' x (m): the robust surge front of a dam break.
+    pub front_x_p995: Option<f32>,
     /// Particles emitted by sources.
     pub emitted: u64,
     /// Particles drained by sinks.
@@ -139,7 +141,8 @@ pub fn summarize(world: &World, scene: &str, wall_seconds: f64) -> Summary {
         wall_seconds,
         particle_steps_per_second: if wall_seconds > 0.0 { c.particle_steps as f64 / wall_seconds } else { 0.0 },
         stats,
-        front_x: particles.pos.iter().map(|p| p.x).reduce(f32::max),
+        front_x: front(&particles.pos, 1.0),
+        front_x_p995: front(&particles.pos, ROBUST_FRONT),
         emitted: sources.emitted,
         drained: sources.drained,
         first_drain_seconds: sources.first_drain,

@@ -140,7 +140,7 @@ fn dam_break_front(kind: SolverKind) {
         // Step frame by frame and interpolate the front between the frames around T.
         loop {
             let t = app.world().resource::<FluidCounters>().sim_time;
-            let front = f64::from(summary(&app).front_x.expect("particles"));
+            let front = f64::from(summary(&app).front_x_p995.expect("particles"));
             if t >= t_goal {
                 let z = match prev {
                     Some((t0, f0)) if t > t0 => f0 + (front - f0) * (t_goal - t0) / (t - t0),
@@ -207,7 +207,7 @@ fn pbf_hydrostatic_tank_reads_rho_g_d() {
 }
 
 #[test]
-fn pbf_balanced_preset_holds_the_tank_within_3_percent() {
+fn pbf_balanced_preset_holds_the_tank_within_10_percent() {
     let tank = settle_tank(SolverKind::Pbf, Some(Preset::Balanced));
     tank.assert_pressure(0.10);
     assert!(tank.density_error < 0.03, "mean density error {}", tank.density_error);

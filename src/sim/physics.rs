@@ -73,8 +73,9 @@ settings! {
         pub relaxation: f32 = 0.01, bounds 1e-6..=10.0;
         /// PBF: XSPH viscosity c (1), PBF's only dissipation.
         pub xsph: f32 = 0.1, bounds 0.0..=1.0;
-        /// PBF: vorticity confinement ε_ω (1, scaled by the kernel gradient; 0 = off).
-        pub vorticity: f32 = 0.0, bounds 0.0..=10.0;
+        /// PBF: vorticity confinement ε_ω (1, scaled by the kernel gradient; 0 = off). Beyond 1
+        /// it pumps a vortex's energy up tenfold and more.
+        pub vorticity: f32 = 0.0, bounds 0.0..=1.0;
         /// PBF: longest substep (s).
         pub max_dt: f32 = 1.0 / 120.0, bounds 1e-5..=0.1;
         /// PBF: the fastest particle moves at most this many h per substep (1).

@@ -8,7 +8,7 @@ pub mod plot;
 
 use crate::sim::catalog::builtin;
 use crate::sim::fluid::Fluid;
-use crate::sim::fluid::stats::FluidStats;
+use crate::sim::fluid::stats::{self, FluidStats};
 use crate::sim::physics::{Physics, SolverKind};
 use crate::sim::reference::martin_moyce;
 use crate::sim::scene::Scene;
@@ -71,8 +71,11 @@ pub struct TradeRow {
     pub config: TradeConfig,
     /// Wall seconds to reach T = 3.
     pub wall_seconds: f64,
-    /// Front error at each of [`FRONT_TIMES`] against Martin & Moyce (1, signed).
+    /// Error of the robust front (the 99.5th percentile of x) at each of [`FRONT_TIMES`]
+    /// against Martin & Moyce (1, signed).
     pub front_errors: [f64; 4],
+    /// The same for the rightmost particle, which a single splash decides (1, signed).
+    pub rightmost_errors: [f64; 4],
     /// Mean over frames of the mean compression (1).
     pub mean_density_error: f64,
     /// Largest compression seen in any frame (1).
@@ -86,7 +89,7 @@ pub struct TradeRow {
 }
 
 impl TradeRow {
-    /// The largest front error over [`FRONT_TIMES`] (1, unsigned).
+    /// The largest robust front error over [`FRONT_TIMES`] (1, unsigned).
     pub fn front_error(&self) -> f64 {
         self.front_errors.iter().fold(0.0, |m, e| m.max(e.abs()))
     }
@@ -126,7 +129,11 @@ pub fn run(config: &TradeConfig) -> Result<TradeRow, String> {
     let t_of = |tt: f64| tt * (a / (2.0 * g)).sqrt();
     let end = t_of(3.0);
     let mut sim = Simulation::from_scene(&scene).fluid;
-    let front = |sim: &Fluid| f64::from(sim.store.pos.iter().map(|p| p.x).fold(f32::MIN, f32::max));
+    // The robust front and the rightmost particle.
+    let front = |sim: &Fluid| {
+        let f = |q| f64::from(stats::front(&sim.store.pos, q).unwrap_or(0.0));
+        [f(stats::ROBUST_FRONT), f(1.0)]
+    };
     let mut fronts = [None; 4];
     let (mut t, mut prev) = (0.0f64, (0.0f64, front(&sim)));
     let (mut err_sum, mut frames, mut max_err) = (0.0f64, 0u32, 0.0f64);
@@ -145,7 +152,7 @@ pub fn run(config: &TradeConfig) -> Result<TradeRow, String> {
             let goal = t_of(*tt);
             if fronts[k].is_none() && now.0 >= goal - 1e-9 {
                 let w = if now.0 > prev.0 { (goal - prev.0) / (now.0 - prev.0) } else { 1.0 };
-                fronts[k] = Some((prev.1 + w * (now.1 - prev.1)) / a);
+                fronts[k] = Some([0, 1].map(|i| (prev.1[i] + w * (now.1[i] - prev.1[i])) / a));
             }
         }
         prev = now;
@@ -154,15 +161,17 @@ pub fn run(config: &TradeConfig) -> Result<TradeRow, String> {
         max_err = max_err.max(f64::from(stats.max_density_error));
         frames += 1;
     }
-    let mut front_errors = [0.0; 4];
+    let (mut front_errors, mut rightmost_errors) = ([0.0; 4], [0.0; 4]);
     for (k, tt) in FRONT_TIMES.iter().enumerate() {
-        let z = fronts[k].ok_or("the run ended before T = 3")?;
+        let [z, zmax] = fronts[k].ok_or("the run ended before T = 3")?;
         front_errors[k] = z / martin_moyce(*tt) - 1.0;
+        rightmost_errors[k] = zmax / martin_moyce(*tt) - 1.0;
     }
     Ok(TradeRow {
         config: *config,
         wall_seconds,
         front_errors,
+        rightmost_errors,
         mean_density_error: err_sum / f64::from(frames.max(1)),
         max_density_error: max_err,
         escaped: stats.escaped + stats.nonfinite,
@@ -193,15 +202,16 @@ pub fn write_csv(rows: &[TradeRow], path: &Path) -> std::io::Result<()> {
     writeln!(
         out,
         "solver,particles,k_gas,iterations,max_dt,xsph,wall_seconds,substeps,front_error_t1.2,front_error_t2.0,\
-         front_error_t2.5,front_error_t3.0,max_front_error,mean_density_error,max_density_error,escaped,pareto"
+         front_error_t2.5,front_error_t3.0,max_front_error,rightmost_error_t1.2,rightmost_error_t2.0,\
+         rightmost_error_t2.5,rightmost_error_t3.0,mean_density_error,max_density_error,escaped,pareto"
     )?;
     for r in rows {
         let c = &r.config;
         let solver = c.solver;
-        let e = r.front_errors;
+        let (e, m) = (r.front_errors, r.rightmost_errors);
         writeln!(
             out,
-            "{solver},{},{},{},{},{},{:.4},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.5},{:.4},{},{}",
+            "{solver},{},{},{},{},{},{:.4},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.5},{:.4},{},{}",
             c.particles,
             c.k_gas,
             c.iterations,
@@ -214,6 +224,10 @@ pub fn write_csv(rows: &[TradeRow], path: &Path) -> std::io::Result<()> {
             e[2],
             e[3],
             r.front_error(),
+            m[0],
+            m[1],
+            m[2],
+            m[3],
             r.mean_density_error,
             r.max_density_error,
             r.escaped,
@@ -233,6 +247,7 @@ mod tests {
             config: default_configs(&[300])[0],
             wall_seconds: cost,
             front_errors: [front, -front / 2.0, 0.0, 0.0],
+            rightmost_errors: [front, 0.0, 0.0, 0.0],
             mean_density_error: density,
             max_density_error: density,
             escaped,

@@ -161,6 +161,7 @@ mod tests {
             config,
             wall_seconds: cost,
             front_errors: [error, 0.0, 0.0, 0.0],
+            rightmost_errors: [error, 0.0, 0.0, 0.0],
             mean_density_error: 0.0,
             max_density_error: 0.0,
             escaped,

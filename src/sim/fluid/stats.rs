@@ -3,7 +3,25 @@
 use super::particles::ParticleStore;
 use super::wcsph::SphParams;
 use crate::sim::walls::WallSet;
+use glam::Vec2;
 use serde::Serialize;
+
+/// The quantile of the particles' x that [`front`] calls the robust surge front: a single
+/// splash ahead of the water moves the rightmost particle, not this.
+pub const ROBUST_FRONT: f32 = 0.995;
+
+/// The `quantile` (0..=1) of the particles' x: 1 is the rightmost particle, [`ROBUST_FRONT`] a
+/// front no lone splash decides. `None` with no finite particle.
+pub fn front(pos: &[Vec2], quantile: f32) -> Option<f32> {
+    let mut xs: Vec<f32> = pos.iter().map(|p| p.x).filter(|x| x.is_finite()).collect();
+    if xs.is_empty() {
+        return None;
+    }
+    let q = if quantile.is_finite() { quantile.clamp(0.0, 1.0) } else { 1.0 };
+    let k = ((xs.len() - 1) as f32 * q).round() as usize;
+    let (_, x, _) = xs.select_nth_unstable_by(k, f32::total_cmp);
+    Some(*x)
+}
 
 /// A snapshot of the fluid's health.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
@@ -53,5 +71,22 @@ impl FluidStats {
             s.mean_density_error = (err_sum / store.len() as f64) as f32;
         }
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_robust_front_ignores_a_lone_splash() {
+        let mut pos: Vec<Vec2> = (0..1000).map(|k| Vec2::new(k as f32 / 1000.0, 0.0)).collect();
+        pos.push(Vec2::new(9.0, 0.0));
+        pos.push(Vec2::NAN);
+        assert_eq!(front(&pos, 1.0), Some(9.0));
+        let robust = front(&pos, ROBUST_FRONT).unwrap();
+        assert!((robust - 0.995).abs() < 0.002, "{robust}");
+        assert_eq!(front(&[], ROBUST_FRONT), None);
+        assert_eq!(front(&[Vec2::splat(0.5)], f32::NAN), Some(0.5));
     }
 }

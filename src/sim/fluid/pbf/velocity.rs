@@ -39,7 +39,7 @@ pub fn update_velocities(
     if pbf.vorticity > 0.0 {
         let ParticleStore { vel, inv_density, pressure_term, acc, .. } = store;
         let (vel_ro, inv) = (&vel[..], &inv_density[..]);
-        // ω_i = Σ_j (m/ρ_j) (v_j − v_i) × ∇W_ij, a scalar in 2D (grad holds (m/ρ₀)∇W).
+        // ω_i = Σ_j (m/ρ_j) ∇W_ij × (v_j − v_i), a scalar in 2D (grad holds (m/ρ₀)∇W).
         map_chunks(threads, &mut pressure_term[..], |first, out| {
             let blk = s.block(first);
             for (n, w) in out.iter_mut().enumerate() {
@@ -47,7 +47,8 @@ pub fn update_velocities(
                 let mut omega = 0.0;
                 for p in blk.pairs(n) {
                     let j = blk.list[p] as usize;
-                    omega += (vel_ro[j] - vel_ro[i]).perp_dot(blk.grad(p)) * (rho0 * inv[j]);
+                    // ∂v_y/∂x − ∂v_x/∂y: the gradient crossed with the velocity difference.
+                    omega += blk.grad(p).perp_dot(vel_ro[j] - vel_ro[i]) * (rho0 * inv[j]);
                 }
                 *w = omega;
             }
