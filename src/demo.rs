@@ -113,6 +113,11 @@ pub fn run(scene: Scene, opts: DemoOptions) -> Result<(), String> {
             },
             // A measured run must not be held to the display's refresh rate.
             present_mode: if scripted.is_some() { PresentMode::AutoNoVsync } else { PresentMode::AutoVsync },
+            // In the browser: draw into the page's canvas and follow its size.
+            #[cfg(target_arch = "wasm32")]
+            canvas: Some("#mazeflow".into()),
+            #[cfg(target_arch = "wasm32")]
+            fit_canvas_to_parent: true,
             ..default()
         }),
         ..default()
@@ -138,6 +143,10 @@ pub fn run(scene: Scene, opts: DemoOptions) -> Result<(), String> {
         })
         .add_systems(Last, script);
     }
+    #[cfg(target_arch = "wasm32")]
+    app.init_resource::<crate::web::CheckFingerprint>()
+        .add_systems(FixedPostUpdate, crate::web::record_fingerprint)
+        .add_systems(Last, crate::web::report);
     load_scene(app.world_mut(), &scene);
     app.insert_resource(SimThreads(Threads::parallel(!opts.single_thread)));
     match app.run() {

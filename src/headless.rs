@@ -61,6 +61,8 @@ pub struct Summary {
     pub front_x: Option<f32>,
     /// The 99.5th percentile of the particles' x (m): the robust surge front of a dam break.
     pub front_x_p995: Option<f32>,
+    /// [`ParticleStore::fingerprint`](crate::sim::fluid::particles::ParticleStore::fingerprint) of the end state, in hex: equal only for bit-identical runs.
+    pub fingerprint: String,
     /// Particles emitted by sources.
     pub emitted: u64,
     /// Particles drained by sinks.
@@ -104,8 +106,10 @@ pub fn run(opts: &RunOptions) -> (App, Summary) {
         if left <= 1e-9 {
             break;
         }
-        if left < FRAME {
-            // The last frame covers exactly what is left, so the run ends at S, not past it.
+        // The last frame covers exactly what is left, so the run ends at S, not past it. A rest
+        // within rounding of a whole frame is one: the f32 steps summed fall short of S by parts
+        // in 10⁷, and a frame shortened by that would not be the step the demo takes.
+        if left < FRAME - 1e-6 {
             set_frame(&mut app, left);
         }
         app.update();
@@ -143,6 +147,7 @@ pub fn summarize(world: &World, scene: &str, wall_seconds: f64) -> Summary {
         stats,
         front_x: front(&particles.pos, 1.0),
         front_x_p995: front(&particles.pos, ROBUST_FRONT),
+        fingerprint: format!("{:016x}", particles.fingerprint()),
         emitted: sources.emitted,
         drained: sources.drained,
         first_drain_seconds: sources.first_drain,

@@ -11,6 +11,7 @@
 //! | [`headless`] | the window-less runner behind `mazeflow headless` (feature `app`) |
 //! | [`soak`] | a long run with regenerations, checked every frame: `mazeflow soak` (feature `app`) |
 //! | [`cli`] | the command line (feature `app`) |
+//! | [`web`] | the browser build's status line to its page (feature `app`) |
 #![warn(missing_docs)]
 
 pub mod sim;
@@ -30,3 +31,5 @@ pub mod soak;
 pub mod ui;
 #[cfg(feature = "app")]
 pub mod view;
+#[cfg(feature = "app")]
+pub mod web;

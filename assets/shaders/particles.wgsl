@@ -1,11 +1,14 @@
-// The debug view: one opaque dot per particle, positioned from a storage buffer and coloured by
+// The debug view: one opaque dot per particle, positioned from a float texture and coloured by
 // a per-particle scalar.
 #import bevy_sprite::mesh2d_functions as mesh_functions
 
-// Dot radius in world metres.
-@group(#{MATERIAL_BIND_GROUP}) @binding(0) var<uniform> radius: f32;
-// Per particle: x, y (m), speed (m/s), debug scalar in 0..1.
-@group(#{MATERIAL_BIND_GROUP}) @binding(1) var<storage, read> particles: array<vec4<f32>>;
+// x: the dot radius in world metres (a vec4: WebGL2 binds uniforms in 16-byte units).
+@group(#{MATERIAL_BIND_GROUP}) @binding(0) var<uniform> radius: vec4<f32>;
+// Per particle one texel, row after row: x, y (m), speed (m/s), debug scalar in 0..1.
+@group(#{MATERIAL_BIND_GROUP}) @binding(1) var particles: texture_2d<f32>;
+
+// Texels per row: `ROW` in src/view/dots.rs.
+const ROW: u32 = 1024u;
 
 struct Vertex {
     // xy: the quad corner in -1..1, z: the particle index.
@@ -20,9 +23,10 @@ struct VertexOut {
 
 @vertex
 fn vertex(v: Vertex) -> VertexOut {
-    let p = particles[u32(v.position.z)];
+    let i = u32(v.position.z);
+    let p = textureLoad(particles, vec2<i32>(i32(i % ROW), i32(i / ROW)), 0);
     var out: VertexOut;
-    let world = vec4<f32>(p.xy + v.position.xy * radius, 0.0, 1.0);
+    let world = vec4<f32>(p.xy + v.position.xy * radius.x, 0.0, 1.0);
     out.clip = mesh_functions::mesh2d_position_world_to_clip(world);
     out.corner = v.position.xy;
     out.scalar = p.w;

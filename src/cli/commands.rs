@@ -194,6 +194,7 @@ fn trade_command(counts: &[usize], out: &Path) -> Result<(), String> {
     trade::mark_pareto(&mut rows);
     let (csv, png) = (out.join("trade.csv"), out.join("trade.png"));
     trade::write_csv(&rows, &csv).map_err(|e| format!("cannot write {}: {e}", csv.display()))?;
+    #[cfg(not(target_arch = "wasm32"))]
     trade::plot::plot_png(&rows, &png).map_err(|e| format!("cannot write {}: {e}", png.display()))?;
     for r in rows.iter().filter(|r| r.pareto) {
         println!("pareto: {}", r.config.label());

@@ -71,7 +71,8 @@ pub struct WallCollider(pub WallSet);
 #[derive(Resource, Default, Debug, Deref, DerefMut)]
 pub struct FluidClock(pub SubstepClock);
 
-/// Threads the passes run on (results are identical either way). Default: rayon's pool.
+/// Threads the passes run on (results are identical either way). Default: rayon's pool, one
+/// thread in the browser.
 #[derive(Resource, Default, Debug, Clone, Copy, Deref, DerefMut)]
 pub struct SimThreads(pub Threads);
 

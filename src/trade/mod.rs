@@ -4,6 +4,8 @@
 //! and mean density error); the non-dominated runs form the Pareto front. Results go to a CSV
 //! and a PNG plot ([`plot`]).
 
+// The plot's font rasteriser is not built for the browser, where there is no sweep to plot.
+#[cfg(not(target_arch = "wasm32"))]
 pub mod plot;
 
 use crate::sim::catalog::builtin;

@@ -1,6 +1,7 @@
 //! The debug view: the particles as dots coloured by speed, density or pressure. One mesh entity
-//! whose quads read their positions from a storage buffer rewritten each frame, so there is one
-//! draw call however many particles.
+//! whose quads read their particles from a float texture rewritten each frame, so there is one
+//! draw call however many particles. A texture rather than a storage buffer because WebGL2, the
+//! browser build's backend, has no storage buffers but does fetch texels in a vertex shader.
 
 use super::{ViewMode, ViewSystems, WaterLook, shown};
 use crate::plugins::fluid_plugin::{FluidConfig, FluidDomain, Particles};
@@ -8,27 +9,32 @@ use bevy::asset::{RenderAssetUsages, load_internal_asset, uuid_handle};
 use bevy::camera::visibility::NoFrustumCulling;
 use bevy::mesh::{Indices, PrimitiveTopology};
 use bevy::prelude::*;
-use bevy::render::render_resource::AsBindGroup;
-use bevy::render::storage::ShaderBuffer;
+use bevy::render::render_resource::{AsBindGroup, Extent3d, TextureDimension, TextureFormat};
 use bevy::shader::ShaderRef;
 use bevy::sprite_render::{Material2d, Material2dPlugin};
 
-/// Particles the first buffer holds; it doubles whenever the fluid outgrows it.
+/// Particles the first texture holds; it doubles whenever the fluid outgrows it.
 const INITIAL_CAPACITY: usize = 8192;
+
+/// Texels per row of the particle texture: the capacity, a power of two from 8192 on, fills
+/// whole rows, and 2M particles take 2048 rows, WebGL2's least maximum texture size. The
+/// shader's `ROW` must match.
+const ROW: usize = 1024;
 
 /// Where unused quads are parked (m): far outside any view, so they cost no fragments.
 const PARKED: f32 = 1.0e7;
 
 const PARTICLE_SHADER: Handle<Shader> = uuid_handle!("5b3c3f0e-6d0c-4f3e-9a51-1f7a2b0c9d11");
 
-/// Draws particle quads from the storage buffer as debug dots.
+/// Draws particle quads from the particle texture as debug dots.
 #[derive(Asset, TypePath, AsBindGroup, Clone, Debug)]
 struct ParticleMaterial {
-    /// Dot radius (m).
+    /// Dot radius (m) in x; y, z and w unused: WebGL2 binds uniforms in whole 16-byte units.
     #[uniform(0)]
-    radius: f32,
-    #[storage(1, read_only)]
-    particles: Handle<ShaderBuffer>,
+    radius: Vec4,
+    /// Per particle one RGBA32F texel: x, y (m), speed (m/s), debug scalar in 0..1.
+    #[texture(1, sample_type = "float", filterable = false)]
+    particles: Handle<Image>,
 }
 
 impl Material2d for ParticleMaterial {
@@ -45,7 +51,7 @@ impl Material2d for ParticleMaterial {
 #[derive(Resource, Debug)]
 struct DotsView {
     capacity: usize,
-    buffer: Handle<ShaderBuffer>,
+    texture: Handle<Image>,
     material: Handle<ParticleMaterial>,
     entity: Entity,
 }
@@ -75,15 +81,22 @@ fn quad_mesh(capacity: usize) -> Mesh {
         .with_inserted_indices(Indices::U32(indices))
 }
 
+/// An empty particle texture for `capacity` particles.
+fn particle_texture(capacity: usize) -> Image {
+    let rows = capacity.div_ceil(ROW) as u32;
+    let size = Extent3d { width: ROW as u32, height: rows, depth_or_array_layers: 1 };
+    Image::new_fill(size, TextureDimension::D2, &[0; 16], TextureFormat::Rgba32Float, RenderAssetUsages::default())
+}
+
 fn setup(
     mut commands: Commands,
     mut meshes: ResMut<Assets<Mesh>>,
-    mut buffers: ResMut<Assets<ShaderBuffer>>,
+    mut images: ResMut<Assets<Image>>,
     mut materials: ResMut<Assets<ParticleMaterial>>,
 ) {
     let capacity = INITIAL_CAPACITY;
-    let buffer = buffers.add(ShaderBuffer::new(&vec![0u8; capacity * 16], RenderAssetUsages::default()));
-    let material = materials.add(ParticleMaterial { radius: 0.0, particles: buffer.clone() });
+    let texture = images.add(particle_texture(capacity));
+    let material = materials.add(ParticleMaterial { radius: Vec4::ZERO, particles: texture.clone() });
     let entity = commands
         .spawn((
             Name::new("particle dots"),
@@ -94,7 +107,7 @@ fn setup(
             Visibility::Hidden,
         ))
         .id();
-    commands.insert_resource(DotsView { capacity, buffer, material, entity });
+    commands.insert_resource(DotsView { capacity, texture, material, entity });
 }
 
 /// The debug scalar of one particle in 0..1.
@@ -107,8 +120,8 @@ fn debug_scalar(mode: ViewMode, speed: f32, density: f32, pressure: f32, rest: f
     if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 }
 }
 
-/// Writes the particles into the dots' storage buffer (growing it when needed) and their
-/// radius into the material.
+/// Writes the particles into the dots' texture (growing it when needed) and their radius into
+/// the material.
 #[allow(clippy::too_many_arguments)]
 fn upload_dots(
     particles: Res<Particles>,
@@ -117,7 +130,7 @@ fn upload_dots(
     look: Res<WaterLook>,
     mode: Res<ViewMode>,
     mut view: ResMut<DotsView>,
-    mut buffers: ResMut<Assets<ShaderBuffer>>,
+    mut images: ResMut<Assets<Image>>,
     mut meshes: ResMut<Assets<Mesh>>,
     mut materials: ResMut<Assets<ParticleMaterial>>,
     mut dots: Query<&mut Mesh2d>,
@@ -129,13 +142,13 @@ fn upload_dots(
         if let Ok(mut m) = dots.get_mut(view.entity) {
             m.0 = meshes.add(quad_mesh(view.capacity));
         }
-        buffers.remove(&view.buffer);
-        view.buffer = buffers.add(ShaderBuffer::new(&vec![0u8; view.capacity * 16], RenderAssetUsages::default()));
+        images.remove(&view.texture);
+        view.texture = images.add(particle_texture(view.capacity));
     }
     let rest = config.rest_density.max(1e-3);
     let pressure_scale = (rest * config.gravity.length() * domain.size().y).max(1.0);
     // Written straight into the asset's bytes, reusing their allocation frame after frame.
-    if let Some(mut b) = buffers.get_mut(&view.buffer) {
+    if let Some(mut b) = images.get_mut(&view.texture) {
         let bytes = b.data.get_or_insert_default();
         bytes.clear();
         bytes.reserve(view.capacity * 16);
@@ -152,11 +165,11 @@ fn upload_dots(
             }
         }
     }
-    let radius = look.dot_radius.clamp(0.2, 2.0) * config.spacing.max(1e-4);
-    let stale = materials.get(&view.material).is_some_and(|m| m.particles != view.buffer || m.radius != radius);
+    let radius = Vec4::new(look.dot_radius.clamp(0.2, 2.0) * config.spacing.max(1e-4), 0.0, 0.0, 0.0);
+    let stale = materials.get(&view.material).is_some_and(|m| m.particles != view.texture || m.radius != radius);
     if stale && let Some(mut m) = materials.get_mut(&view.material) {
         m.radius = radius;
-        m.particles = view.buffer.clone();
+        m.particles = view.texture.clone();
     }
 }
 

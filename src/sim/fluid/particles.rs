@@ -37,6 +37,20 @@ impl ParticleStore {
         self.pos.is_empty()
     }
 
+    /// A 64-bit FNV-1a hash of every position and velocity bit, in slot order: two runs agree
+    /// on it only if they agree exactly (the browser build is checked against the native one so).
+    pub fn fingerprint(&self) -> u64 {
+        let mut hash = 0xcbf2_9ce4_8422_2325u64;
+        for v in self.pos.iter().chain(&self.vel) {
+            for x in [v.x, v.y] {
+                for b in x.to_bits().to_le_bytes() {
+                    hash = (hash ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
+                }
+            }
+        }
+        hash
+    }
+
     /// Adds a particle at `pos` moving at `vel`, with density and pressure unset (zero).
     pub fn push(&mut self, pos: Vec2, vel: Vec2) {
         self.pos.push(pos);
@@ -101,6 +115,18 @@ const _: () = assert!(ParticleStore::BYTES_PER_PARTICLE + 2 * std::mem::size_of:
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn the_fingerprint_sees_one_bit() {
+        let mut a = ParticleStore::default();
+        a.push(Vec2::new(0.5, 0.25), Vec2::ZERO);
+        a.push(Vec2::new(1.0, 2.0), Vec2::new(0.0, -1.0));
+        let mut b = a.clone();
+        assert_eq!(a.fingerprint(), b.fingerprint());
+        b.vel[1].y = f32::from_bits(b.vel[1].y.to_bits() ^ 1);
+        assert_ne!(a.fingerprint(), b.fingerprint());
+        assert_ne!(ParticleStore::default().fingerprint(), a.fingerprint());
+    }
+
     use super::*;
 
     #[test]

@@ -10,17 +10,19 @@ pub const CHUNK: usize = 256;
 /// Threads a pass runs on.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Threads {
-    /// One thread, in slot order.
+    /// One thread, in slot order (the default in the browser).
+    #[cfg_attr(target_arch = "wasm32", default)]
     Single,
     /// rayon's global pool.
-    #[default]
+    #[cfg_attr(not(target_arch = "wasm32"), default)]
     Rayon,
 }
 
 impl Threads {
-    /// Rayon when `parallel`, else one thread.
+    /// Rayon when `parallel`, else one thread. In the browser always one thread: a page's
+    /// WebAssembly has no threads to give rayon.
     pub fn parallel(parallel: bool) -> Self {
-        if parallel { Self::Rayon } else { Self::Single }
+        if parallel && cfg!(not(target_arch = "wasm32")) { Self::Rayon } else { Self::Single }
     }
 
     /// Runs `f`, whose passes use these threads, on one of the pool's threads: a pass started from

@@ -36,7 +36,7 @@ use super::threads::{CHUNK, Threads, for_chunks2};
 use super::wcsph::SphParams;
 use crate::sim::walls::WallSet;
 use glam::{Vec2, Vec4};
-use pairs::{lambdas, search};
+use pairs::{lambdas, lane_sum, search};
 
 /// The PBF settings of a substep.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -333,7 +333,7 @@ fn corrections(
                 dx += Vec4::from_slice(&blk.gx[p..p + 4]) * coef;
                 dy += Vec4::from_slice(&blk.gy[p..p + 4]) * coef;
             }
-            let mut delta = Vec2::new(dx.element_sum(), dy.element_sum());
+            let mut delta = Vec2::new(lane_sum(dx), lane_sum(dy));
             // The wall's share of ∇C_i, through the particle's own λ (λ < 0: away).
             delta -= blk.boundary[n].push * li;
             let d = if delta.is_finite() { delta.clamp_length_max(cap) } else { Vec2::ZERO };

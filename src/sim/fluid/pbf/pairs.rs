@@ -260,11 +260,19 @@ impl DensitySums {
     pub(super) fn constraint(&self, params: &SphParams, c: &Consts, b: &BoundaryTerms) -> (f32, f32, f32) {
         let rho0 = params.rest_density;
         // The share grows toward a wall; `push` is its negative gradient.
-        let rho = params.mass * (self.w.element_sum() + c.self_w) + rho0 * b.share;
-        let own = Vec2::new(self.own_x.element_sum(), self.own_y.element_sum()) - b.push;
+        let rho = params.mass * (lane_sum(self.w) + c.self_w) + rho0 * b.share;
+        let own = Vec2::new(lane_sum(self.own_x), lane_sum(self.own_y)) - b.push;
         let err = (rho / rho0 - 1.0).max(0.0);
-        (rho, -err / (self.grad2.element_sum() + own.length_squared() + c.epsilon), err)
+        (rho, -err / (lane_sum(self.grad2) + own.length_squared() + c.epsilon), err)
     }
+}
+
+/// The four lanes' sum in a fixed order. glam's `element_sum` adds them in the order of the
+/// target's registers (SSE natively, scalar in the browser), so it rounds differently across
+/// targets; this keeps the browser build bit-identical to the native one.
+#[inline]
+pub(super) fn lane_sum(v: Vec4) -> f32 {
+    (v.x + v.y) + (v.z + v.w)
 }
 
 /// x_i − x_j for the four slots `js`, as x and y lanes.
