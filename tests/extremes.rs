@@ -10,7 +10,7 @@ use mazeflow::plugins::fluid_plugin::{FluidCounters, FluidSolver, Particles};
 use mazeflow::sim::fluid::Fluid;
 use mazeflow::sim::fluid::particles::ParticleStore;
 use mazeflow::sim::geom::Aabb;
-use mazeflow::sim::physics::SolverKind;
+use mazeflow::sim::physics::{Physics, SolverKind};
 use mazeflow::sim::scene::Scene;
 use mazeflow::sim::walls::WallSet;
 
@@ -84,6 +84,12 @@ fn zero_and_very_high_viscosity_stay_stable() {
     for mu in [0.0f32, 1e4] {
         run_checked(&mut dam(300, |s| s.physics.viscosity = mu), 0.3, &format!("μ = {mu}"));
     }
+}
+
+#[test]
+fn surface_tension_at_the_top_of_its_range_stays_stable() {
+    let top = *Physics::BOUNDS.surface_tension.end();
+    run_checked(&mut dam(300, |s| s.physics.surface_tension = top), 0.3, &format!("σ = {top}"));
 }
 
 /// The dam-break tank at its 2k-particle resolution, holding only `points`.

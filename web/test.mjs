@@ -8,7 +8,7 @@
 
 import { chromium } from 'playwright-core';
 import { execFileSync } from 'node:child_process';
-import { existsSync } from 'node:fs';
+import { existsSync, statSync } from 'node:fs';
 import { createServer } from 'node:http';
 import { homedir } from 'node:os';
 import { readFile, writeFile } from 'node:fs/promises';
@@ -17,11 +17,14 @@ import { fileURLToPath } from 'node:url';
 
 const dist = fileURLToPath(new URL('./dist/', import.meta.url));
 const chromiumPath = process.env.CHROMIUM ?? '/usr/bin/chromium';
-// The native binary the browser's run is compared with: MAZEFLOW_BIN, else the release or the
-// debug build in the target dir.
+// The native binary the browser's run is compared with: MAZEFLOW_BIN, else the newer of the
+// release and the debug build in the target dir.
 const targetDir = process.env.CARGO_TARGET_DIR ?? join(homedir(), '.cache/mazeflow-target');
 const nativeBin =
-  process.env.MAZEFLOW_BIN ?? [join(targetDir, 'release/mazeflow'), join(targetDir, 'debug/mazeflow')].find(existsSync);
+  process.env.MAZEFLOW_BIN ??
+  [join(targetDir, 'release/mazeflow'), join(targetDir, 'debug/mazeflow')]
+    .filter(existsSync)
+    .sort((a, b) => statSync(b).mtimeMs - statSync(a).mtimeMs)[0];
 // Loading and compiling the module on two software cores takes a while; so does the first frame.
 const START_LIMIT_MS = Number(process.env.START_LIMIT_S ?? 240) * 1000;
 // The demo's wall colour in sRGB bytes (`view::WALL_COLOR`) and the panel's width (`ui::PANEL_WIDTH`).

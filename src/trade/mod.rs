@@ -283,16 +283,30 @@ mod tests {
         assert_eq!(marks, [true, true, false]);
     }
 
+    /// The `balanced` preset's dam break at `particles`.
+    fn balanced(particles: usize) -> TradeRow {
+        let mut s = Physics::default();
+        Preset::Balanced.apply(&mut s);
+        let (k_gas, iterations, max_dt, xsph) = (s.k_gas, s.iterations, s.max_dt, s.xsph);
+        run(&TradeConfig { solver: s.solver, particles, k_gas, iterations, max_dt, xsph }).unwrap()
+    }
+
     #[test]
     fn the_balanced_preset_holds_the_8k_dam_break_to_the_target() {
         // Issue 5's target, its accuracy half (the time is the benchmark's): front within 5 %
         // of Martin & Moyce at every scored T, mean density error at most 3 %, nothing lost.
-        let mut s = Physics::default();
-        Preset::Balanced.apply(&mut s);
-        let (k_gas, iterations, max_dt, xsph) = (s.k_gas, s.iterations, s.max_dt, s.xsph);
-        let r = run(&TradeConfig { solver: s.solver, particles: 8000, k_gas, iterations, max_dt, xsph }).unwrap();
+        let r = balanced(8000);
         assert!(r.front_error() <= 0.05, "fronts {:?}", r.front_errors);
         assert!(r.mean_density_error <= 0.03, "mean density error {}", r.mean_density_error);
+        assert_eq!(r.escaped, 0);
+    }
+
+    #[test]
+    fn the_balanced_preset_holds_the_2k_early_front_within_5_percent() {
+        // At 2k the first surge ran 11 % ahead by the rightmost particle, which one splash
+        // decides; the robust front, the body of the surge, is the one held to 5 %.
+        let r = balanced(2000);
+        assert!(r.front_errors[0].abs() <= 0.05, "robust front at T = 1.2: {:+.3}", r.front_errors[0]);
         assert_eq!(r.escaped, 0);
     }
 

@@ -7,7 +7,7 @@ use super::grid::SpatialHash;
 use super::particles::ParticleStore;
 use super::pbf::{self, PbfParams, PbfReport, PbfScratch};
 use super::threads::Threads;
-use super::timestep::{SubstepClock, stable_dt};
+use super::timestep::{SubstepClock, capillary_dt, stable_dt};
 use super::wcsph::{self, ForceReport, SphParams};
 use crate::sim::physics::{Physics, SolverKind};
 use crate::sim::walls::WallSet;
@@ -156,7 +156,9 @@ impl Solver {
         if let Method::Wcsph { report } = &self.method {
             let p = &self.params;
             let nu = p.viscosity / p.rest_density;
-            let bound = stable_dt(p.h, p.sound_speed_at(report.max_density), report.max_speed, nu, report.max_accel);
+            let dx = (p.mass / p.rest_density.max(1e-6)).sqrt();
+            let bound = stable_dt(p.h, p.sound_speed_at(report.max_density), report.max_speed, nu, report.max_accel)
+                .min(capillary_dt(p.rest_density, dx, p.surface_tension));
             let dt = clock.advance(bound);
             wcsph::integrate(env.threads, store, dt);
             self.params.pressure_scale = report.scale_or(self.params.pressure_scale);

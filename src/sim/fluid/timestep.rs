@@ -2,7 +2,8 @@
 //!
 //! dt = min(0.25 h/(c_s + v_max), 0.125 h²/ν, 0.25 √(h/|a|_max)) (the PySPH / DualSPHysics form,
 //! `docs/sph-reference.md`), evaluated every substep after the forces are known, so no setting
-//! of step size, stiffness or viscosity can outrun it.
+//! of step size, stiffness or viscosity can outrun it; with surface tension also the capillary
+//! bound of [`capillary_dt`].
 
 /// The largest stable substep (s) for support `h` (m), sound speed `c_s` (m/s), the fastest
 /// particle `v_max` (m/s), kinematic viscosity `nu` (m²/s) and the largest acceleration `a_max`
@@ -23,6 +24,20 @@ pub fn stable_dt(h: f32, c_s: f32, v_max: f32, nu: f32, a_max: f32) -> f32 {
         dt = dt.min(0.25 * (h / a_max).sqrt());
     }
     dt
+}
+
+/// Brackbill, Kothe & Zemach (1992)'s capillary bound √(ρ̄ Δx³ / (2π σ)) (s) for rest density
+/// `rho` (kg/m³), particle spacing `dx` (m) and surface tension `sigma` (N/m): the longest step
+/// in which a capillary wave as short as the spacing stays resolved. ρ̄ is the mean density of
+/// the two sides, here water and void, so ρ/2. Infinite without tension; 0 for NaN input.
+pub fn capillary_dt(rho: f32, dx: f32, sigma: f32) -> f32 {
+    if [rho, dx, sigma].iter().any(|x| x.is_nan()) {
+        return 0.0;
+    }
+    if sigma <= 0.0 {
+        return f32::INFINITY;
+    }
+    (0.5 * rho.max(0.0) * dx.max(0.0).powi(3) / (std::f32::consts::TAU * sigma)).sqrt()
 }
 
 /// Splits one requested step into substeps no longer than the stable bound.
@@ -103,6 +118,13 @@ mod tests {
         assert_eq!(stable_dt(h, 0.0, 0.0, 0.0, 1e6), 0.25 * (h / 1e6f32).sqrt());
         assert_eq!(stable_dt(h, 0.0, 0.0, 0.0, 0.0), f32::INFINITY);
         assert_eq!(stable_dt(h, f32::NAN, 0.0, 0.0, 0.0), 0.0);
+        // Water at 0.02 m spacing with σ = 0.0728 N/m: √(500 · 8e-6 / (2π · 0.0728)) = 0.0935 s.
+        assert!((capillary_dt(1000.0, 0.02, 0.0728) - 0.0935).abs() < 1e-3);
+        assert_eq!(capillary_dt(1000.0, 0.02, 0.0), f32::INFINITY);
+        assert_eq!(capillary_dt(1000.0, f32::NAN, 1.0), 0.0);
+        // Four times the tension halves the bound.
+        let ratio = capillary_dt(1000.0, 0.02, 4.0) / capillary_dt(1000.0, 0.02, 1.0);
+        assert!((ratio - 0.5).abs() < 1e-6);
     }
 
     #[test]
