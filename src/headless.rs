@@ -61,7 +61,8 @@ pub struct Summary {
     pub front_x: Option<f32>,
     /// The 99.5th percentile of the particles' x (m): the robust surge front of a dam break.
     pub front_x_p995: Option<f32>,
-    /// [`ParticleStore::fingerprint`](crate::sim::fluid::particles::ParticleStore::fingerprint) of the end state, in hex: equal only for bit-identical runs.
+    /// The end state's [`fingerprint`](crate::sim::fluid::particles::ParticleStore::fingerprint),
+    /// in hex: equal only for bit-identical runs.
     pub fingerprint: String,
     /// Particles emitted by sources.
     pub emitted: u64,

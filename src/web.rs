@@ -11,6 +11,7 @@ use crate::view::ViewMode;
 #[cfg(target_arch = "wasm32")]
 use bevy::diagnostic::FrameCount;
 use bevy::prelude::*;
+use serde::Serialize;
 
 /// The attribute of `<html>` the status goes in.
 pub const STATUS_ATTRIBUTE: &str = "data-mazeflow";
@@ -35,53 +36,79 @@ pub fn record_fingerprint(
 }
 
 /// What the page is told about the app.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, Serialize)]
 pub struct Status {
     /// Frames drawn.
     pub frame: u32,
     /// Particles alive.
     pub live: usize,
     /// Their mean speed (m/s): how the page sees the water move.
+    #[serde(serialize_with = "finite_or_minus_one")]
     pub mean_speed: f32,
     /// Their mean horizontal velocity (m/s): how the page sees a drag push the water along.
+    #[serde(serialize_with = "finite_or_zero")]
     pub mean_vx: f32,
     /// The maze's seed.
     pub seed: u64,
     /// [`CheckFingerprint`].
+    #[serde(serialize_with = "hex")]
     pub check: Option<u64>,
     /// The particle view shown.
+    #[serde(serialize_with = "view_name")]
     pub view: ViewMode,
 }
 
+/// The JSON line: a [`Status`] with the counts and clocks around it.
+#[derive(Serialize)]
+struct Line {
+    #[serde(flatten)]
+    status: Status,
+    emitted: u64,
+    drained: u64,
+    erased: u64,
+    rebuilds: u64,
+    sim_time: f64,
+    sim_seconds: f64,
+    check_step: u64,
+}
+
+// JSON has no NaN: a non-finite mean reads as an impossible −1 speed (and 0 velocity).
+fn finite_or_minus_one<S: serde::Serializer>(v: &f32, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_f32(if v.is_finite() { *v } else { -1.0 })
+}
+
+fn finite_or_zero<S: serde::Serializer>(v: &f32, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_f32(if v.is_finite() { *v } else { 0.0 })
+}
+
+// In hex, as the headless JSON has it: a u64 does not survive JavaScript's numbers.
+fn hex<S: serde::Serializer>(v: &Option<u64>, s: S) -> Result<S::Ok, S::Error> {
+    match v {
+        Some(c) => s.serialize_str(&format!("{c:016x}")),
+        None => s.serialize_none(),
+    }
+}
+
+fn view_name<S: serde::Serializer>(v: &ViewMode, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(v.name())
+}
+
 /// The app's state as one line of JSON: [`Status`], the emitted, drained and erased particle
-/// counts, the wall rebuilds, the simulated time (s) and the simulation's wall-clock total (s).
+/// counts, the wall rebuilds, the simulated time (s), the simulation's wall-clock total (s) and
+/// [`CHECK_STEP`].
 pub fn status_json(status: Status, sources: &SceneSources, counters: &FluidCounters) -> String {
-    let Status { frame, live, mean_speed, mean_vx, seed, check, view } = status;
-    // In hex, as the headless JSON has it: a u64 does not survive JavaScript's numbers.
-    let check = check.map_or("null".to_string(), |c| format!(r#""{c:016x}""#));
-    // JSON has no NaN: a non-finite mean reads as an impossible −1 speed (and 0 velocity).
-    let speed = if mean_speed.is_finite() { mean_speed } else { -1.0 };
-    let vx = if mean_vx.is_finite() { mean_vx } else { 0.0 };
-    format!(
-        concat!(
-            r#"{{"frame":{},"live":{},"mean_speed":{:.4},"mean_vx":{:.4},"seed":{},"emitted":{},"drained":{},"erased":{},"#,
-            r#""rebuilds":{},"sim_time":{:.4},"sim_seconds":{:.6},"check_step":{},"check":{},"view":"{}"}}"#
-        ),
-        frame,
-        live,
-        speed,
-        vx,
-        seed,
-        sources.emitted,
-        sources.drained,
-        sources.erased,
-        counters.wall_rebuilds,
-        counters.sim_time,
-        counters.wall_seconds,
-        CHECK_STEP,
-        check,
-        view.name()
-    )
+    let line = Line {
+        status,
+        emitted: sources.emitted,
+        drained: sources.drained,
+        erased: sources.erased,
+        rebuilds: counters.wall_rebuilds,
+        sim_time: counters.sim_time,
+        sim_seconds: counters.wall_seconds,
+        check_step: CHECK_STEP,
+    };
+    // Plain numbers and strings: serialising cannot fail.
+    serde_json::to_string(&line).unwrap_or_default()
 }
 
 /// Writes [`status_json`] into the page.

@@ -115,6 +115,8 @@ const _: () = assert!(ParticleStore::BYTES_PER_PARTICLE + 2 * std::mem::size_of:
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+
     #[test]
     fn the_fingerprint_sees_one_bit() {
         let mut a = ParticleStore::default();
@@ -126,8 +128,6 @@ mod tests {
         assert_ne!(a.fingerprint(), b.fingerprint());
         assert_ne!(ParticleStore::default().fingerprint(), a.fingerprint());
     }
-
-    use super::*;
 
     #[test]
     fn reorder_permutes_state_and_keeps_it_whole() {
