@@ -61,7 +61,7 @@ settings! {
         pub gamma: f32 = 7.0, bounds 1.0..=10.0;
         /// WCSPH: dynamic viscosity μ (Pa·s), also the no-slip drag of the walls.
         pub viscosity: f32 = 10.0, bounds 0.0..=1e5;
-        /// WCSPH: colour-field surface tension σ (N/m); 0 switches the term off at no cost.
+        /// WCSPH: surface tension σ (N/m), as a cohesive pair force; 0 switches it off at no cost.
         pub surface_tension: f32 = 0.0, bounds 0.0..=1e3;
         /// Wall restitution: the share of the normal speed kept, reversed (1).
         pub restitution: f32 = 0.0, bounds 0.0..=1.0;
@@ -129,6 +129,7 @@ impl Physics {
             viscosity: self.viscosity,
             surface_tension: self.surface_tension,
             gravity: self.gravity,
+            cohesion: self.surface_tension / kernels.lattice_cohesion_tension(dx),
             pressure_scale: 1.0 / kernels.lattice_poly6_moment(dx),
         }
     }

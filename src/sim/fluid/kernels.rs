@@ -20,7 +20,6 @@ pub struct Kernels {
     pub h2: f32,
     poly6: f32,
     poly6_grad: f32,
-    poly6_lap: f32,
     spiky_grad: f32,
     visc_lap: f32,
 }
@@ -37,7 +36,6 @@ impl Kernels {
             h2,
             poly6: 4.0 / (PI * h8),
             poly6_grad: -24.0 / (PI * h8),
-            poly6_lap: -48.0 / (PI * h8),
             spiky_grad: -30.0 / (PI * h5),
             visc_lap: 40.0 / (PI * h5),
         }
@@ -87,15 +85,6 @@ impl Kernels {
         r * (self.poly6_grad * d * d)
     }
 
-    /// Poly6 Laplacian ∇²W for squared distance `r2`.
-    #[inline]
-    pub fn poly6_lap(&self, r2: f32) -> f32 {
-        if r2 >= self.h2 {
-            return 0.0;
-        }
-        self.poly6_lap * (self.h2 - r2) * (self.h2 - 3.0 * r2)
-    }
-
     /// Spiky gradient ∇W for offset `r = x_i − x_j` at distance `len`; zero for coincident pairs,
     /// where the direction is undefined.
     #[inline]
@@ -134,6 +123,48 @@ impl Kernels {
             }
         }
         (sum * f64::from(dx * dx)) as f32
+    }
+
+    /// The cohesive pair force's shape (m⁷): the force on particle i from j at offset
+    /// `r = x_i − x_j` is s · this for a strength s (N/m⁷), −d² r² r with d = h² − r²: a pull
+    /// only (the pressure does the pushing), zero at r = 0 and smoothly zero at h.
+    #[inline]
+    pub fn cohesion(&self, r: Vec2, r2: f32) -> Vec2 {
+        if r2 >= self.h2 {
+            return Vec2::ZERO;
+        }
+        let d = self.h2 - r2;
+        r * (-d * d * r2)
+    }
+
+    /// The potential u of [`Kernels::cohesion`] (m⁸), whose −∇u is the force shape:
+    /// ½ d³ (d/4 − h²/3), a well deepest at r = 0 and zero from h on.
+    #[inline]
+    pub fn cohesion_potential(&self, r2: f32) -> f32 {
+        if r2 >= self.h2 {
+            return 0.0;
+        }
+        let d = self.h2 - r2;
+        0.5 * d * d * d * (0.25 * d - self.h2 / 3.0)
+    }
+
+    /// The surface energy per metre (m⁷) of a square lattice of spacing `dx` held together by
+    /// [`Kernels::cohesion_potential`] at unit strength: half the work of pulling it apart
+    /// along a row, −½ Σ u over the pairs across the cut, per metre of cut. A strength σ over
+    /// this gives the lattice the surface tension σ.
+    pub fn lattice_cohesion_tension(&self, dx: f32) -> f32 {
+        let n = (self.h / dx).ceil() as i32;
+        let mut sum = 0.0f64;
+        // One column of the lower half (rows 0, −1, …) against the whole upper half (rows ≥ 1).
+        for k in 0..n {
+            for j in 1..=n - k {
+                for i in -n..=n {
+                    let r = Vec2::new(i as f32, (j + k) as f32) * dx;
+                    sum -= f64::from(self.cohesion_potential(r.length_squared()));
+                }
+            }
+        }
+        (0.5 * sum / f64::from(dx)) as f32
     }
 
     /// [`Kernels::lattice_sum`] of the density kernel (poly6): calibrates the particle mass so a
@@ -224,18 +255,14 @@ mod tests {
     }
 
     #[test]
-    fn poly6_derivatives_match_finite_differences() {
+    fn poly6_gradient_matches_finite_differences() {
         let k = Kernels::new(1.3);
-        // A wide step: f32 round-off, not truncation, limits the second difference.
         let (x, y, e) = (0.4f32, -0.25f32, 1e-2f32);
         let w = |x: f32, y: f32| k.poly6(x * x + y * y);
         let g = k.poly6_grad(Vec2::new(x, y), x * x + y * y);
         let fdx = (w(x + e, y) - w(x - e, y)) / (2.0 * e);
         let fdy = (w(x, y + e) - w(x, y - e)) / (2.0 * e);
         assert!((g.x - fdx).abs() < 1e-3 * fdx.abs() && (g.y - fdy).abs() < 1e-3 * fdy.abs());
-        let lap = (w(x + e, y) + w(x - e, y) + w(x, y + e) + w(x, y - e) - 4.0 * w(x, y)) / (e * e);
-        let ours = k.poly6_lap(x * x + y * y);
-        assert!((lap - ours).abs() < 1e-2 * ours.abs(), "lap {ours} vs fd {lap}");
     }
 
     #[test]
@@ -258,11 +285,50 @@ mod tests {
     }
 
     #[test]
+    fn cohesion_is_the_gradient_of_its_potential_and_only_pulls() {
+        let k = Kernels::new(1.3);
+        let e = 1e-3f32;
+        let u = |x: f32, y: f32| k.cohesion_potential(x * x + y * y);
+        for (x, y) in [(0.4f32, -0.25f32), (0.1, 0.9), (-1.0, 0.5)] {
+            let f = k.cohesion(Vec2::new(x, y), x * x + y * y);
+            let fd = -Vec2::new(u(x + e, y) - u(x - e, y), u(x, y + e) - u(x, y - e)) / (2.0 * e);
+            assert!((f - fd).length() < 1e-3 * fd.length(), "({x}, {y}): {f} vs {fd}");
+            assert!(f.dot(Vec2::new(x, y)) < 0.0, "pulls towards the partner");
+        }
+    }
+
+    #[test]
+    fn lattice_cohesion_tension_approaches_the_continuum_value() {
+        // A pair potential u between n particles per m² gives a sharp flat surface the energy
+        // σ = −n² ∫₀^h u(r) r² dr per metre (half the pair energy across a cut); the lattice
+        // sum tends to it as h/dx grows.
+        let (h, steps) = (1.0f32, 100_000);
+        let k = Kernels::new(h);
+        let integral: f64 = (0..steps)
+            .map(|i| {
+                let r = (i as f64 + 0.5) / steps as f64 * f64::from(h);
+                f64::from(k.cohesion_potential((r * r) as f32)) * r * r / steps as f64
+            })
+            .sum();
+        let mut last = f64::INFINITY;
+        for ratio in [2.0f32, 3.0, 4.0, 6.0] {
+            let dx = h / ratio;
+            let n = 1.0 / f64::from(dx * dx);
+            let continuum = -n * n * integral;
+            let error = (f64::from(k.lattice_cohesion_tension(dx)) / continuum - 1.0).abs();
+            assert!(error < 0.08 && error < last, "h/dx = {ratio}: {error}");
+            last = error;
+        }
+        assert!(last < 0.02, "h/dx = 6: {last}");
+    }
+
+    #[test]
     fn gradients_are_finite_and_zero_at_the_origin() {
         let k = Kernels::new(0.05);
         assert_eq!(k.spiky_grad(Vec2::ZERO, 0.0), Vec2::ZERO);
         assert_eq!(k.poly6_grad(Vec2::ZERO, 0.0), Vec2::ZERO);
-        assert!(k.poly6_lap(0.0).is_finite() && k.visc_lap(0.0).is_finite());
+        assert!(k.visc_lap(0.0).is_finite());
+        assert_eq!(k.cohesion(Vec2::ZERO, 0.0), Vec2::ZERO);
         let tiny = Vec2::splat(1e-30);
         assert!(k.spiky_grad(tiny, tiny.length()).is_finite());
     }
@@ -273,7 +339,8 @@ mod tests {
         assert_eq!(k.poly6(k.h2), 0.0);
         assert_eq!(k.spiky_grad(Vec2::new(0.1, 0.0), 0.1), Vec2::ZERO);
         assert_eq!(k.visc_lap(0.2), 0.0);
-        assert_eq!(k.poly6_lap(2.0 * k.h2), 0.0);
+        assert_eq!(k.cohesion(Vec2::new(0.1, 0.0), k.h2), Vec2::ZERO);
+        assert_eq!(k.cohesion_potential(k.h2), 0.0);
         assert!(k.poly6(0.99 * k.h2) > 0.0);
     }
 }

@@ -1,7 +1,7 @@
 //! Weakly compressible SPH as the seed lays it out: density (self term included), Tait
-//! pressure clamped at 0, symmetric pressure force, viscosity-kernel viscosity, colour-field
-//! surface tension, then symplectic Euler ("leap-frog" in the seed). Two departures, both
-//! measured on the dam break (`docs/design.md`):
+//! pressure clamped at 0, symmetric pressure force, viscosity-kernel viscosity, surface
+//! tension, then symplectic Euler ("leap-frog" in the seed). Three departures, all measured
+//! (`docs/design.md`):
 //!
 //! - The pressure force is the seed's equation −Σ m_i m_j (p_i/ρ_i² + p_j/ρ_j²) ∇W rather than
 //!   its pseudocode line 9, −V_i V_j (P_i + P_j)/2 ∇W: with the ½ the pressure gradient comes out
@@ -11,6 +11,11 @@
 //!   the scheme creates energy, and at low viscosity a dam break boils. Coincident particles,
 //!   where every kernel gradient vanishes, are pushed apart along the spiky gradient's finite
 //!   limit instead.
+//! - Surface tension is a cohesive pair force ([`Kernels::cohesion`]) whose strength gives a
+//!   lattice's surface the energy σ per metre, not the seed's colour-field force −σ ∇²C n̂
+//!   (its lines 11–14): that one pushes the outermost particles outwards, where ∇²C > 0, and
+//!   pulls a drop apart. A pair force keeps momentum and energy, so a square drop pulls itself
+//!   round and settles.
 //!
 //! Walls take part as fluid at rest filling the space behind them (their kernel share comes
 //! from [`WallSet::boundary_terms`]): they lend density, push back with the particle's pressure
@@ -47,6 +52,9 @@ pub struct SphParams {
     pub surface_tension: f32,
     /// Gravity (m/s²).
     pub gravity: Vec2,
+    /// Strength s of the cohesive pair force s · [`Kernels::cohesion`] (N/m⁷) that carries
+    /// the surface tension: σ over the lattice's surface energy at unit strength.
+    pub cohesion: f32,
     /// Factor on the pressure force, 1/M̄: the discrete sum recovers M̄ of a pressure gradient,
     /// with M̄ the mean moment ½ Σ V_j (x_j − x_i)·∇W of interior particles. It starts at the
     /// lattice value and follows the measured one (see [`ForceReport`]): flowing water sits
@@ -220,16 +228,13 @@ pub fn force_chunk<const VISCOUS: bool, const TENSION: bool>(
     let (grad_factor, visc_factor) = (kernels.poly6_grad_factor(), kernels.visc_lap_factor());
     // Neighbour indices of the particle in hand, reused across the chunk.
     let mut near: Vec<u32> = Vec::with_capacity(64);
-    // Guard the colour-field normal: normalise only above 1 % of its natural scale 1/h.
-    let normal_threshold = 0.01 / kernels.h;
     for (k, a) in acc.iter_mut().enumerate() {
         let i = start + k;
         let (xi, vi, rho_i) = (pos[i], vel[i], density[i]);
         let p_over_rho2 = pressure_term[i];
         let mut f_press = Vec2::ZERO;
         let mut f_visc = Vec2::ZERO;
-        let mut grad_c = Vec2::ZERO;
-        let mut lap_c = 0.0;
+        let mut f_cohesion = Vec2::ZERO;
         let mut trace = 0.0;
         let mut coincident = 0u32;
         // Two phases: gather the candidates within h without a branch (always write, advance by
@@ -261,8 +266,8 @@ pub fn force_chunk<const VISCOUS: bool, const TENSION: bool>(
                 f_visc += (vel[j] - vi) * (lap * inv_rho_j);
             }
             if TENSION {
-                grad_c += kernels.poly6_grad(r, r2) * inv_rho_j;
-                lap_c += kernels.poly6_lap(r2) * inv_rho_j;
+                // Kernels::cohesion, on the d already in hand.
+                f_cohesion -= r * (d * d * r2);
             }
         }
         // Beyond itself, a particle sits on top of another: every kernel gradient vanishes there,
@@ -298,12 +303,7 @@ pub fn force_chunk<const VISCOUS: bool, const TENSION: bool>(
             total += f_visc * (params.viscosity * m * inv_rho);
         }
         if TENSION {
-            let grad_c = grad_c * m;
-            let len = grad_c.length();
-            if len > normal_threshold {
-                // Seed line 14 as an acceleration: −σ ∇²C n̂ / ρ.
-                total -= grad_c / len * (params.surface_tension * m * lap_c * inv_rho);
-            }
+            total += f_cohesion * (params.cohesion / m);
         }
         *a = total;
         moment.max_speed = moment.max_speed.max(vi.length_squared());
@@ -403,6 +403,7 @@ mod tests {
             viscosity: 0.0,
             surface_tension: 0.0,
             gravity: Vec2::ZERO,
+            cohesion: 0.0,
             pressure_scale: 1.0,
         }
     }
@@ -447,7 +448,13 @@ mod tests {
 
     #[test]
     fn isolated_particle_has_self_density_and_only_gravity() {
-        let p = SphParams { gravity: Vec2::new(0.0, -9.81), surface_tension: 0.07, viscosity: 1.0, ..params(0.1) };
+        let p = SphParams {
+            gravity: Vec2::new(0.0, -9.81),
+            surface_tension: 0.07,
+            cohesion: 1e9,
+            viscosity: 1.0,
+            ..params(0.1)
+        };
         let (mut store, hash) = prepared(&[Vec2::new(0.3, 0.2)], &p);
         compute_density(Threads::Single, &p, &hash, None, &mut store);
         assert_eq!(store.density[0], p.mass * Kernels::new(p.h).poly6(0.0));

@@ -1,0 +1,123 @@
+//! The surface-tension measurements of `docs/measurements.md`: how a square drop with no
+//! gravity approaches a circle for several σ, and the pressure inside round drops against
+//! Laplace's law Δp = σ/R. Run with `cargo run --release --example capillarity`.
+
+use glam::Vec2;
+use mazeflow::sim::fluid::Fluid;
+use mazeflow::sim::fluid::kernels::Kernels;
+use mazeflow::sim::fluid::particles::ParticleStore;
+use mazeflow::sim::geom::Aabb;
+use mazeflow::sim::physics::{Physics, SolverKind};
+use mazeflow::sim::walls::WallSet;
+
+/// Spacing (m).
+const DX: f32 = 0.01;
+/// Viscosity of the Laplace drops (Pa·s): enough to damp their oscillation while they settle.
+const VISCOSITY: f32 = 50.0;
+/// Settling time of the Laplace drops (s).
+const SETTLE: f32 = 2.0;
+/// Pressure samples per Laplace drop.
+const SAMPLES: u32 = 20;
+
+/// The lattice sites of a 1 m box for which `inside` (offset from the centre) holds, at rest,
+/// no gravity, WCSPH with `physics`.
+fn drop(inside: impl Fn(Vec2) -> bool, physics: Physics) -> Fluid {
+    let mut store = ParticleStore::default();
+    for j in 0..100 {
+        for i in 0..100 {
+            let p = Vec2::new(i as f32 + 0.5, j as f32 + 0.5) * DX;
+            if inside(p - Vec2::splat(0.5)) {
+                store.push(p, Vec2::ZERO);
+            }
+        }
+    }
+    let physics = Physics { solver: SolverKind::Wcsph, spacing: DX, gravity: Vec2::ZERO, ..physics };
+    let domain = Aabb { min: Vec2::ZERO, max: Vec2::ONE };
+    Fluid::new(&physics, WallSet::for_physics(domain, vec![], &physics), store)
+}
+
+fn centroid(fluid: &Fluid) -> Vec2 {
+    fluid.store.pos.iter().copied().sum::<Vec2>() / fluid.store.len() as f32
+}
+
+/// Largest distance from the centroid over the radius of the circle of equal area.
+fn roundness(fluid: &Fluid) -> f32 {
+    let c = centroid(fluid);
+    let radius = (fluid.store.len() as f32 * DX * DX / std::f32::consts::PI).sqrt();
+    fluid.store.pos.iter().map(|p| p.distance(c)).fold(0.0, f32::max) / radius
+}
+
+/// The mean over the particles within half a radius of the centre of the Tait pressure and of
+/// the cohesive force's virial (n/4) Σ_j r_ij · F_ij (Pa), the pair force's share of the
+/// mechanical pressure.
+fn inner_pressure(fluid: &Fluid, radius: f32) -> (f64, f64) {
+    let params = fluid.solver.params();
+    let kernels = Kernels::new(params.h);
+    let s = &fluid.store;
+    let c = centroid(fluid);
+    let (mut tait, mut virial, mut count) = (0.0f64, 0.0f64, 0);
+    for i in (0..s.len()).filter(|&i| s.pos[i].distance(c) < 0.5 * radius) {
+        let sum: f32 = s
+            .pos
+            .iter()
+            .map(|&xj| (s.pos[i] - xj).dot(kernels.cohesion(s.pos[i] - xj, s.pos[i].distance_squared(xj))))
+            .sum();
+        // The pressure force's own virial, −m² (p_i/ρ_i² + p_j/ρ_j²) r·∇W times the scale.
+        let press: f32 = (0..s.len())
+            .map(|j| {
+                let r = s.pos[i] - s.pos[j];
+                let grad = kernels.poly6_grad(r, r.length_squared());
+                -params.mass
+                    * params.mass
+                    * (s.pressure_term[i] + s.pressure_term[j])
+                    * r.dot(grad)
+                    * params.pressure_scale
+            })
+            .sum();
+        tait += f64::from(s.density[i] / params.mass / 4.0 * press);
+        virial += f64::from(s.density[i] / params.mass / 4.0 * sum * params.cohesion);
+        count += 1;
+    }
+    (tait / f64::from(count), virial / f64::from(count))
+}
+
+fn main() {
+    println!("square drop, 0.3 m, dx = {DX} m, WCSPH defaults, viscosity 1 Pa·s: roundness every 0.1 s");
+    for sigma in [0.0f32, 0.5, 2.0, 10.0, 50.0] {
+        let physics = Physics { viscosity: 1.0, surface_tension: sigma, ..Physics::default() };
+        let mut fluid = drop(|p| p.x.abs() < 0.15 && p.y.abs() < 0.15, physics);
+        let mut line = format!("σ = {sigma:>4} N/m:");
+        for _ in 0..10 {
+            fluid.step(0.1);
+            line += &format!(" {:.3}", roundness(&fluid));
+        }
+        println!("{line}");
+    }
+    println!();
+    println!(
+        "round drops, viscosity {VISCOSITY} Pa·s, {SETTLE} s to settle, then the mean of {SAMPLES} samples 0.05 s apart"
+    );
+    println!(
+        "R (m) | σ (N/m) | σ/R (Pa) | pressure-force virial (Pa) | cohesive virial (Pa) | total (Pa) | total / (σ/R)"
+    );
+    for radius in [0.1f32, 0.15, 0.2] {
+        for sigma in [2.0f32, 10.0, 50.0] {
+            let physics = Physics { viscosity: VISCOSITY, surface_tension: sigma, ..Physics::default() };
+            let mut fluid = drop(|p| p.length() < radius, physics);
+            fluid.step(SETTLE);
+            let (mut tait, mut virial) = (0.0, 0.0);
+            for _ in 0..SAMPLES {
+                fluid.step(0.05);
+                let (t, v) = inner_pressure(&fluid, radius);
+                tait += t / f64::from(SAMPLES);
+                virial += v / f64::from(SAMPLES);
+            }
+            let laplace = f64::from(sigma / radius);
+            println!(
+                "{radius} | {sigma} | {laplace:.1} | {tait:.1} | {virial:.1} | {:.1} | {:.2}",
+                tait + virial,
+                (tait + virial) / laplace
+            );
+        }
+    }
+}
