@@ -130,6 +130,7 @@ impl Physics {
             surface_tension: self.surface_tension,
             gravity: self.gravity,
             cohesion: self.surface_tension / kernels.lattice_cohesion_tension(dx),
+            viscosity_scale: 1.0 / kernels.lattice_viscosity_moment(dx),
             pressure_scale: 1.0 / kernels.lattice_poly6_moment(dx),
         }
     }

@@ -125,6 +125,13 @@ impl Kernels {
         (sum * f64::from(dx * dx)) as f32
     }
 
+    /// Σ_j V (x_j − x_i)² ∇²W_visc / 4 over a square lattice of spacing `dx`: how much of a
+    /// Laplacian the viscosity term's sum recovers (the continuum gives 1: ∇²|x|² = 4). At
+    /// h/dx = 2 it is 0.86, so without a correction the viscosity acts 14 % weaker than set.
+    pub fn lattice_viscosity_moment(&self, dx: f32) -> f32 {
+        0.25 * self.lattice_sum(dx, |k, r2| r2 * k.visc_lap(r2.sqrt()))
+    }
+
     /// The cohesive pair force's shape (m⁷): the force on particle i from j at offset
     /// `r = x_i − x_j` is s · this for a strength s (N/m⁷), −d² r² r with d = h² − r²: a pull
     /// only (the pressure does the pushing), zero at r = 0 and smoothly zero at h.
@@ -252,6 +259,15 @@ mod tests {
             }
         }
         assert!((sum - 4.0).abs() < 0.05, "lattice h/dx = 8: {sum}");
+    }
+
+    #[test]
+    fn viscosity_lattice_moment_is_short_at_small_ratios_and_tends_to_one() {
+        // At h/dx = 2 only the 8 nearest sites count: (1 + 2(2 − √2)) · 40/(32π) = 0.864.
+        let m2 = Kernels::new(2.0).lattice_viscosity_moment(1.0);
+        assert!((m2 - 0.8640).abs() < 1e-3, "h/dx = 2: {m2}");
+        let m8 = Kernels::new(8.0).lattice_viscosity_moment(1.0);
+        assert!((m8 - 1.0).abs() < 0.0125, "h/dx = 8: {m8}");
     }
 
     #[test]

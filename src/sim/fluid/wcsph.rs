@@ -52,6 +52,9 @@ pub struct SphParams {
     pub surface_tension: f32,
     /// Gravity (m/s²).
     pub gravity: Vec2,
+    /// Factor on the viscosity term between particles, 1/[`Kernels::lattice_viscosity_moment`]
+    /// (1): so a lattice recovers the Laplacian of the velocity it is meant to.
+    pub viscosity_scale: f32,
     /// Strength s of the cohesive pair force s · [`Kernels::cohesion`] (N/m⁷) that carries
     /// the surface tension: σ over the lattice's surface energy at unit strength.
     pub cohesion: f32,
@@ -300,7 +303,7 @@ pub fn force_chunk<const VISCOUS: bool, const TENSION: bool>(
             }
         }
         if VISCOUS {
-            total += f_visc * (params.viscosity * m * inv_rho);
+            total += f_visc * (params.viscosity * params.viscosity_scale * m * inv_rho);
         }
         if TENSION {
             total += f_cohesion * (params.cohesion / m);
@@ -404,6 +407,7 @@ mod tests {
             surface_tension: 0.0,
             gravity: Vec2::ZERO,
             cohesion: 0.0,
+            viscosity_scale: 1.0,
             pressure_scale: 1.0,
         }
     }
