@@ -67,7 +67,7 @@ fn profile(fluid: &Fluid) -> Vec<(f32, f64)> {
     let top = inside.iter().map(|&i| s.pos[i].y).fold(f32::MIN, f32::max);
     let bottom = inside.iter().map(|&i| s.pos[i].y).fold(f32::MAX, f32::min);
     let middle = 0.5 * (top + bottom);
-    let mut bins = vec![(0.0f64, 0u32); BINS];
+    let mut bins = [(0.0f64, 0u32); BINS];
     for &i in inside.iter().filter(|&&i| (s.pos[i].y - middle).abs() < 0.1) {
         let b = ((s.pos[i].x - 0.05) / (2.0 * D) * BINS as f32).floor().clamp(0.0, BINS as f32 - 1.0) as usize;
         bins[b].0 -= f64::from(s.vel[i].y);
