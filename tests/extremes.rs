@@ -204,3 +204,18 @@ fn pbf_water_at_1000_m_per_s_stops_at_a_thin_wall_and_the_governor_steps_in() {
     let s = summary(&app);
     assert!(s.governor_halvings > 0, "a jump from rest to 1000 m/s is subdivided");
 }
+
+#[test]
+fn the_smallest_smoothing_ratio_stays_stable_with_and_without_surface_tension() {
+    // At h = dx no lattice neighbour lies within h: the lattice calibrations (pressure and
+    // viscosity scales, the cohesion's surface energy) have nothing to measure and must fall
+    // back to finite values rather than divide by zero.
+    for sigma in [0.0, 1.0, *Physics::BOUNDS.surface_tension.end()] {
+        let what = format!("h = dx, σ = {sigma}");
+        run_checked(
+            &mut dam(300, |s| (s.physics.smoothing_ratio, s.physics.surface_tension) = (1.0, sigma)),
+            0.3,
+            &what,
+        );
+    }
+}

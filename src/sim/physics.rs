@@ -3,7 +3,7 @@
 
 use super::fluid::kernels::Kernels;
 use super::fluid::pbf::PbfParams;
-use super::fluid::wcsph::SphParams;
+use super::fluid::wcsph::{SphParams, lattice_scale};
 use super::settings::{ANY, Choice, choice_setting, settings};
 use super::walls::WallResponse;
 use glam::Vec2;
@@ -129,9 +129,9 @@ impl Physics {
             viscosity: self.viscosity,
             surface_tension: self.surface_tension,
             gravity: self.gravity,
-            cohesion: self.surface_tension / kernels.lattice_cohesion_tension(dx),
-            viscosity_scale: 1.0 / kernels.lattice_viscosity_moment(dx),
-            pressure_scale: 1.0 / kernels.lattice_poly6_moment(dx),
+            cohesion: self.surface_tension / kernels.cohesion_tension(dx),
+            viscosity_scale: lattice_scale(kernels.lattice_viscosity_moment(dx)),
+            pressure_scale: lattice_scale(kernels.lattice_poly6_moment(dx)),
         }
     }
 

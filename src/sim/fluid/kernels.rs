@@ -174,6 +174,21 @@ impl Kernels {
         (0.5 * sum / f64::from(dx)) as f32
     }
 
+    /// The continuum limit of [`Kernels::lattice_cohesion_tension`] (m⁷): −n² ∫₀^h u r² dr
+    /// for n = 1/dx² particles per m², which is 8 n² h¹¹/2079 for this potential.
+    pub fn continuum_cohesion_tension(&self, dx: f32) -> f32 {
+        let (n, h) = (1.0 / f64::from(dx * dx), f64::from(self.h));
+        (8.0 * n * n * h.powi(11) / 2079.0) as f32
+    }
+
+    /// The surface energy per metre at unit strength (m⁷) the cohesion is calibrated by: the
+    /// lattice's, but no less than half the continuum's. Near h = dx the lattice has almost no
+    /// pair within h across a cut (none at h = dx), and calibrating by it would make the
+    /// strength, and so the pull of any pair closer than a spacing, unbounded.
+    pub fn cohesion_tension(&self, dx: f32) -> f32 {
+        self.lattice_cohesion_tension(dx).max(0.5 * self.continuum_cohesion_tension(dx))
+    }
+
     /// [`Kernels::lattice_sum`] of the density kernel (poly6): calibrates the particle mass so a
     /// freshly filled block starts at the rest density.
     pub fn lattice_density_sum(&self, dx: f32) -> f32 {
@@ -331,11 +346,17 @@ mod tests {
             let dx = h / ratio;
             let n = 1.0 / f64::from(dx * dx);
             let continuum = -n * n * integral;
+            let closed = f64::from(k.continuum_cohesion_tension(dx));
+            assert!((closed / continuum - 1.0).abs() < 1e-5, "closed form {closed} vs {continuum}");
             let error = (f64::from(k.lattice_cohesion_tension(dx)) / continuum - 1.0).abs();
             assert!(error < 0.08 && error < last, "h/dx = {ratio}: {error}");
+            assert_eq!(k.cohesion_tension(dx), k.lattice_cohesion_tension(dx));
             last = error;
         }
         assert!(last < 0.02, "h/dx = 6: {last}");
+        // At h = dx the lattice has no pair within h across a cut; half the continuum stands in.
+        assert_eq!(k.lattice_cohesion_tension(h), 0.0);
+        assert_eq!(k.cohesion_tension(h), 0.5 * k.continuum_cohesion_tension(h));
     }
 
     #[test]

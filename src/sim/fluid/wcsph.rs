@@ -1,6 +1,6 @@
 //! Weakly compressible SPH as the seed lays it out: density (self term included), Tait
 //! pressure clamped at 0, symmetric pressure force, viscosity-kernel viscosity, surface
-//! tension, then symplectic Euler ("leap-frog" in the seed). Three departures, all measured
+//! tension, then symplectic Euler ("leap-frog" in the seed). Four departures, all measured
 //! (`docs/design.md`):
 //!
 //! - The pressure force is the seed's equation −Σ m_i m_j (p_i/ρ_i² + p_j/ρ_j²) ∇W rather than
@@ -11,6 +11,9 @@
 //!   the scheme creates energy, and at low viscosity a dam break boils. Coincident particles,
 //!   where every kernel gradient vanishes, are pushed apart along the spiky gradient's finite
 //!   limit instead.
+//! - The viscosity term between particles is scaled by the lattice's Laplacian moment
+//!   ([`SphParams::viscosity_scale`]), which at h/dx = 2 recovers only 0.86 of a Laplacian:
+//!   without it, water between walls flowed as if 14 % less viscous than set.
 //! - Surface tension is a cohesive pair force ([`Kernels::cohesion`]) whose strength gives a
 //!   lattice's surface the energy σ per metre, not the seed's colour-field force −σ ∇²C n̂
 //!   (its lines 11–14): that one pushes the outermost particles outwards, where ∇²C > 0, and
@@ -52,11 +55,13 @@ pub struct SphParams {
     pub surface_tension: f32,
     /// Gravity (m/s²).
     pub gravity: Vec2,
-    /// Factor on the viscosity term between particles, 1/[`Kernels::lattice_viscosity_moment`]
-    /// (1): so a lattice recovers the Laplacian of the velocity it is meant to.
+    /// Factor on the viscosity term between particles, [`lattice_scale`] of
+    /// [`Kernels::lattice_viscosity_moment`] (1): so a lattice recovers the Laplacian of the
+    /// velocity it is meant to.
     pub viscosity_scale: f32,
     /// Strength s of the cohesive pair force s · [`Kernels::cohesion`] (N/m⁷) that carries
-    /// the surface tension: σ over the lattice's surface energy at unit strength.
+    /// the surface tension: σ over the surface energy at unit strength
+    /// ([`Kernels::cohesion_tension`]).
     pub cohesion: f32,
     /// Factor on the pressure force, 1/M̄: the discrete sum recovers M̄ of a pressure gradient,
     /// with M̄ the mean moment ½ Σ V_j (x_j − x_i)·∇W of interior particles. It starts at the
@@ -109,6 +114,16 @@ impl SphParams {
     }
 }
 
+/// The band a correction factor 1/M is kept in (1): a lattice moment M outside 0.5..2 means
+/// too few neighbours to measure anything (none at all at h = dx).
+pub const SCALE_BAND: (f32, f32) = (0.5, 2.0);
+
+/// 1/`moment` within [`SCALE_BAND`]: the factor that makes a discrete sum recover what its
+/// lattice moment says it falls short of, finite even when the moment is 0.
+pub fn lattice_scale(moment: f32) -> f32 {
+    (1.0 / moment).clamp(SCALE_BAND.0, SCALE_BAND.1)
+}
+
 /// What the force pass measures on the way: the pressure-gradient moment over interior
 /// particles (compressed, no wall within h) and the extremes the time-step bound needs.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -126,12 +141,12 @@ pub struct ForceReport {
 }
 
 impl ForceReport {
-    /// 1/M̄ clamped to a sane band, or `fallback` when no particle counted.
+    /// 1/M̄ within [`SCALE_BAND`], or `fallback` when no particle counted.
     pub fn scale_or(&self, fallback: f32) -> f32 {
         if self.count == 0 {
             return fallback;
         }
-        (self.count as f64 / self.sum).clamp(0.5, 2.0) as f32
+        (self.count as f64 / self.sum).clamp(f64::from(SCALE_BAND.0), f64::from(SCALE_BAND.1)) as f32
     }
 
     fn add(self, other: Self) -> Self {
