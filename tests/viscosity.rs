@@ -103,7 +103,14 @@ fn departure(physics: Physics, nu: f32, substep: Option<f32>) -> (f64, f64) {
     let ((x0, u0), (x1, u1)) = (measured[BINS / 2], measured[BINS - 1]);
     let curvature = (u0 - u1) / f64::from(x1 * x1 - x0 * x0);
     let at_wall = u0 - curvature * f64::from(D * D - x0 * x0);
-    (worst, at_wall / centre)
+    let at_wall = at_wall / centre;
+    println!(
+        "innermost bin {u0:.3} m/s against {:.3}; largest departure {:.1} %, speed at the wall {:.1} % of the centre speed",
+        exact(x0, T, nu),
+        100.0 * worst,
+        100.0 * at_wall
+    );
+    (worst, at_wall)
 }
 
 #[test]
