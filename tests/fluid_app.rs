@@ -184,7 +184,10 @@ fn pressure_at(app: &App, y: f32) -> (f32, f32) {
 #[test]
 fn hydrostatic_tank_settles_to_rho_g_d() {
     let tank = settle_tank(SolverKind::Wcsph, None);
-    tank.assert_pressure(0.10);
+    tank.assert_pressure(0.03);
+    // The density's core keeps particles from pairing up: without it, 1143 of these 1444 had a
+    // neighbour within 0.2 spacings and the tank read 8 % low.
+    assert!(tank.closest > 0.5, "two particles {} spacings apart", tank.closest);
     // The depth is the fill's: what settling and packing took off the top is under 12 %.
     assert!(tank.expected[1] > 0.88 * 1000.0 * 9.81 * 0.5, "{}", tank.expected[1]);
     assert!(tank.density_error < 0.03, "mean density error {}", tank.density_error);
@@ -227,6 +230,8 @@ struct Tank {
     density_error: f32,
     /// RMS speed from the kinetic energy (m/s).
     v_rms: f64,
+    /// The closest two particles' distance, in particle spacings (1).
+    closest: f32,
 }
 
 impl Tank {
@@ -264,11 +269,18 @@ fn settle_tank(kind: SolverKind, preset: Option<Preset>) -> Tank {
     assert_healthy(&s, "hydrostatic");
     let mass = app.world().resource::<FluidSolver>().params().mass;
     let v_rms = (2.0 * s.stats.kinetic_energy / (f64::from(mass) * s.stats.particles as f64)).sqrt();
+    let pos = &app.world().resource::<Particles>().pos;
+    let spacing = app.world().resource::<FluidSolver>().physics().spacing;
+    let closest = (0..pos.len())
+        .flat_map(|i| (i + 1..pos.len()).map(move |j| (i, j)))
+        .map(|(i, j)| (pos[i] - pos[j]).length())
+        .fold(f32::MAX, f32::min)
+        / spacing;
     println!(
-        "{kind:?} {preset:?}: surface {surface:.3} m; at {PROFILE:?} of it {measured:.0?} Pa vs ρ₀ g d = {expected:.0?} Pa, RMS speed {v_rms:.3} m/s, {:?}",
+        "{kind:?} {preset:?}: surface {surface:.3} m; at {PROFILE:?} of it {measured:.0?} Pa vs ρ₀ g d = {expected:.0?} Pa, RMS speed {v_rms:.3} m/s, closest pair {closest:.2} spacings, {:?}",
         s.stats
     );
-    Tank { measured, expected, density_error: s.stats.mean_density_error, v_rms }
+    Tank { measured, expected, density_error: s.stats.mean_density_error, v_rms, closest }
 }
 
 #[test]

@@ -1,7 +1,7 @@
 //! The physics of a scene: every setting the solver reads, with one set of bounds. A scene file's
 //! `physics:` section, the command line, the panel and the solver all use this one type.
 
-use super::fluid::kernels::Kernels;
+use super::fluid::kernels::{DensityCore, Kernels};
 use super::fluid::pbf::PbfParams;
 use super::fluid::wcsph::{SphParams, lattice_scale};
 use super::settings::{ANY, Choice, choice_setting, settings};
@@ -131,6 +131,7 @@ impl Physics {
             gravity: self.gravity,
             cohesion: self.surface_tension / kernels.cohesion_tension(dx),
             viscosity_scale: lattice_scale(kernels.lattice_viscosity_moment(dx)),
+            core: DensityCore::new(&kernels, dx),
             pressure_scale: lattice_scale(kernels.lattice_poly6_moment(dx)),
         }
     }

@@ -11,6 +11,54 @@ use std::f32::consts::PI;
 /// Pairs closer than this fraction of `h` are treated as coincident by anything that divides by r.
 pub const COINCIDENT_FRACTION: f32 = 1e-9;
 
+/// The radius of WCSPH's density core as a fraction of the particle spacing (1): under a
+/// lattice's nearest neighbour, so a fresh block carries no core term at all.
+pub const CORE_RADIUS: f32 = 0.9;
+
+/// The short-range core WCSPH adds to the density, β Σ_(j≠i) (r_c² − r²)³ for r < r_c.
+///
+/// Poly6's gradient vanishes as two particles close in, so under pressure they pair up: in a
+/// settled tank 1143 of 1444 particles had a neighbour within 0.2 spacings, and pairs carry
+/// less pressure than a lattice (the tank read 8 % under ρ₀ g d). As part of the density the
+/// core enters the pressure force through its gradient, so the force stays the exact gradient
+/// of the compression energy (`docs/design.md`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DensityCore {
+    /// r_c² (m²).
+    pub radius2: f32,
+    /// β (1/m⁸): m β (r_c² − r²)³ is a density (kg/m³).
+    pub strength: f32,
+}
+
+impl DensityCore {
+    /// The core of radius [`CORE_RADIUS`] × `dx` (at most 0.9 h) for `kernels`: its gradient
+    /// 6β (r_c² − r²)² r peaks, at r = r_c/√5, at the spiky gradient's r → 0 limit 30/(πh³),
+    /// the short-range push poly6 lacks. None (zero) for a spacing that is not positive.
+    pub fn new(kernels: &Kernels, dx: f32) -> Self {
+        if !(dx > 0.0 && dx.is_finite()) {
+            return Self::default();
+        }
+        let rc = CORE_RADIUS * dx.min(kernels.h);
+        // max over r of 6 (r_c² − r²)² r = (96 / (25 √5)) r_c⁵.
+        let peak = 96.0 / (25.0 * 5.0f32.sqrt()) * rc.powi(5);
+        Self { radius2: rc * rc, strength: kernels.spiky_grad_limit(Vec2::X).length() / peak }
+    }
+
+    /// (r_c² − r²)³ for squared distance `r2`, zero beyond r_c; the density term is β times it.
+    #[inline]
+    pub fn cube(&self, r2: f32) -> f32 {
+        let e = (self.radius2 - r2).max(0.0);
+        e * e * e
+    }
+
+    /// The gradient's factor −6β (r_c² − r²)²: ∇_i of β (r_c² − r²)³ is r times it.
+    #[inline]
+    pub fn grad_factor(&self, r2: f32) -> f32 {
+        let e = (self.radius2 - r2).max(0.0);
+        -6.0 * self.strength * e * e
+    }
+}
+
 /// Precomputed kernel constants for one support radius.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Kernels {
@@ -368,6 +416,31 @@ mod tests {
         assert_eq!(k.cohesion(Vec2::ZERO, 0.0), Vec2::ZERO);
         let tiny = Vec2::splat(1e-30);
         assert!(k.spiky_grad(tiny, tiny.length()).is_finite());
+    }
+
+    #[test]
+    fn the_density_core_is_absent_from_a_lattice_and_pushes_like_spiky_up_close() {
+        for ratio in [1.0f32, 2.0, 3.0, 5.0] {
+            let dx = 0.02;
+            let k = Kernels::new(ratio * dx);
+            let core = DensityCore::new(&k, dx);
+            // No lattice neighbour, not even the diagonal one at h = dx, is inside the core.
+            assert_eq!(core.cube(dx * dx), 0.0, "h/dx = {ratio}");
+            assert!(core.radius2 < k.h2, "h/dx = {ratio}: the core lies within h");
+            // Its gradient is the derivative of β (r_c² − r²)³, and peaks at the spiky limit.
+            let rc = core.radius2.sqrt();
+            let (r, e) = (0.3 * rc, 1e-3 * rc);
+            let term = |r: f32| core.strength * core.cube(r * r);
+            let fd = (term(r + e) - term(r - e)) / (2.0 * e);
+            let analytic = r * core.grad_factor(r * r);
+            assert!((fd - analytic).abs() < 1e-3 * analytic.abs(), "h/dx = {ratio}: {fd} vs {analytic}");
+            let peak =
+                (1..1000).map(|n| rc * n as f32 / 1000.0).map(|r| -r * core.grad_factor(r * r)).fold(0.0, f32::max);
+            let spiky = k.spiky_grad_limit(Vec2::X).length();
+            assert!((peak - spiky).abs() < 1e-4 * spiky, "h/dx = {ratio}: peak {peak} vs {spiky}");
+        }
+        assert_eq!(DensityCore::new(&Kernels::new(0.05), 0.0), DensityCore::default());
+        assert_eq!(DensityCore::new(&Kernels::new(0.05), f32::NAN), DensityCore::default());
     }
 
     #[test]

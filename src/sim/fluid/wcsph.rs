@@ -1,6 +1,6 @@
 //! Weakly compressible SPH as the seed lays it out: density (self term included), Tait
 //! pressure clamped at 0, symmetric pressure force, viscosity-kernel viscosity, surface
-//! tension, then symplectic Euler ("leap-frog" in the seed). Four departures, all measured
+//! tension, then symplectic Euler ("leap-frog" in the seed). Five departures, all measured
 //! (`docs/design.md`):
 //!
 //! - The pressure force is the seed's equation −Σ m_i m_j (p_i/ρ_i² + p_j/ρ_j²) ∇W rather than
@@ -11,6 +11,9 @@
 //!   the scheme creates energy, and at low viscosity a dam break boils. Coincident particles,
 //!   where every kernel gradient vanishes, are pushed apart along the spiky gradient's finite
 //!   limit instead.
+//! - The density carries a short-range core ([`DensityCore`]): poly6's gradient vanishes as two
+//!   particles close in, so under pressure they paired up, and a tank at rest read 8 % under
+//!   ρ₀ g d. The core's gradient joins the pressure force, so it too is conservative.
 //! - The viscosity term between particles is scaled by the lattice's Laplacian moment
 //!   ([`SphParams::viscosity_scale`]), which at h/dx = 2 recovers only 0.86 of a Laplacian:
 //!   without it, water between walls flowed as if 14 % less viscous than set.
@@ -29,7 +32,7 @@
 //! or Bevy's task pool can drive it with the same per-particle arithmetic and order.
 
 use super::grid::SpatialHash;
-use super::kernels::{COINCIDENT_FRACTION, Kernels};
+use super::kernels::{COINCIDENT_FRACTION, DensityCore, Kernels};
 use super::particles::ParticleStore;
 use super::threads::{CHUNK, Threads, for_chunks2, map_chunks};
 use crate::sim::walls::WallSet;
@@ -63,6 +66,9 @@ pub struct SphParams {
     /// the surface tension: σ over the surface energy at unit strength
     /// ([`Kernels::cohesion_tension`]).
     pub cohesion: f32,
+    /// The short-range core of the density ([`DensityCore`]), which keeps particles from
+    /// pairing up under pressure.
+    pub core: DensityCore,
     /// Factor on the pressure force, 1/M̄: the discrete sum recovers M̄ of a pressure gradient,
     /// with M̄ the mean moment ½ Σ V_j (x_j − x_i)·∇W of interior particles. It starts at the
     /// lattice value and follows the measured one (see [`ForceReport`]): flowing water sits
@@ -186,18 +192,24 @@ pub fn density_chunk(
     out: DensityOut,
 ) {
     let c = kernels.poly6(0.0) / (kernels.h2 * kernels.h2 * kernels.h2);
+    let core = params.core;
+    // The core leaves the particle itself out: its own term, r = 0, is taken off after the sum.
+    let own_core = core.cube(0.0);
     for k in 0..out.density.len() {
         let xi = pos[start + k];
-        let mut sum = 0.0;
+        let (mut sum, mut near) = (0.0, 0.0);
         // The self term is included through the loop (j = i at r = 0).
         for range in hash.neighbor_ranges(xi) {
-            // Branch-free: max(h² − r², 0) zeroes everything beyond the support.
+            // Branch-free: max(h² − r², 0) zeroes everything beyond the support, and likewise
+            // for the core.
             for &xj in &pos[range] {
-                let d = (kernels.h2 - (xi - xj).length_squared()).max(0.0);
+                let r2 = (xi - xj).length_squared();
+                let d = (kernels.h2 - r2).max(0.0);
                 sum += d * d * d;
+                near += core.cube(r2);
             }
         }
-        sum *= c;
+        sum = sum * c + core.strength * (near - own_core);
         let wall = walls.map_or(0.0, |w| w.boundary_terms(xi, kernels).share);
         let rho = params.mass * sum + params.rest_density * wall;
         let p = params.pressure(rho);
@@ -274,7 +286,7 @@ pub fn force_chunk<const VISCOUS: bool, const TENSION: bool>(
             let r = xi - pos[j];
             let r2 = r.length_squared();
             let d = kernels.h2 - r2;
-            let w = grad_factor * d * d;
+            let w = grad_factor * d * d + params.core.grad_factor(r2);
             let inv_rho_j = inv_density[j];
             f_press -= r * (w * (p_over_rho2 + pressure_term[j]));
             trace -= r2 * w * inv_rho_j;
@@ -423,6 +435,7 @@ mod tests {
             gravity: Vec2::ZERO,
             cohesion: 0.0,
             viscosity_scale: 1.0,
+            core: DensityCore::new(&Kernels::new(h), h / 2.0),
             pressure_scale: 1.0,
         }
     }
