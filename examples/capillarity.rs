@@ -62,11 +62,13 @@ fn inner_pressure(fluid: &Fluid, radius: f32) -> (f64, f64) {
             .iter()
             .map(|&xj| (s.pos[i] - xj).dot(kernels.cohesion(s.pos[i] - xj, s.pos[i].distance_squared(xj))))
             .sum();
-        // The pressure force's own virial, −m² (p_i/ρ_i² + p_j/ρ_j²) r·∇W times the scale.
+        // The pressure force's own virial, −m² (p_i/ρ_i² + p_j/ρ_j²) r·∇W times the scale, ∇W
+        // the density's gradient, its core's included.
         let press: f32 = (0..s.len())
             .map(|j| {
                 let r = s.pos[i] - s.pos[j];
-                let grad = kernels.poly6_grad(r, r.length_squared());
+                let r2 = r.length_squared();
+                let grad = kernels.poly6_grad(r, r2) + r * params.core.grad_factor(r2);
                 -params.mass
                     * params.mass
                     * (s.pressure_term[i] + s.pressure_term[j])
