@@ -127,7 +127,8 @@ fn pbf_dam_break_front_follows_martin_and_moyce() {
     dam_break_front(SolverKind::Pbf);
 }
 
-/// The surge front at T = 1.2, 2 and 2.5 within 10 % of Martin & Moyce, nothing lost.
+/// The surge front at T = 1.2, 2 and 2.5 within 5 % of Martin & Moyce, nothing lost. (WCSPH's
+/// lagged 6 % at T = 2.5 before the density core stopped its particles pairing up.)
 fn dam_break_front(kind: SolverKind) {
     let mut app = app_with("dam-break", Some(2000), |s| s.physics.solver = kind);
     let n0 = app.world().resource::<Particles>().len();
@@ -152,7 +153,7 @@ fn dam_break_front(kind: SolverKind) {
                     "{kind:?} T = {target_t}: Z = {z:.3}, Martin & Moyce {reference:.3}, error {:+.1} %",
                     err * 100.0
                 );
-                assert!(err.abs() <= 0.10, "T = {target_t}: Z = {z:.3} vs {reference:.3}");
+                assert!(err.abs() <= 0.05, "T = {target_t}: Z = {z:.3} vs {reference:.3}");
                 checked += 1;
                 break;
             }
