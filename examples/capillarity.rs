@@ -65,10 +65,10 @@ fn inner_pressure(fluid: &Fluid, radius: f32) -> (f64, f64) {
         // The pressure force's own virial, −m² (p_i/ρ_i² + p_j/ρ_j²) r·∇W times the scale, ∇W
         // the density's gradient, its core's included.
         let press: f32 = (0..s.len())
+            .filter(|&j| s.pos[i].distance_squared(s.pos[j]) < kernels.h2)
             .map(|j| {
                 let r = s.pos[i] - s.pos[j];
-                let r2 = r.length_squared();
-                let grad = kernels.poly6_grad(r, r2) + r * params.core.grad_factor(r2);
+                let grad = r * params.density_grad_factor(&kernels, r.length_squared());
                 -params.mass
                     * params.mass
                     * (s.pressure_term[i] + s.pressure_term[j])

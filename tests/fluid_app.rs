@@ -127,8 +127,7 @@ fn pbf_dam_break_front_follows_martin_and_moyce() {
     dam_break_front(SolverKind::Pbf);
 }
 
-/// The surge front at T = 1.2, 2 and 2.5 within 5 % of Martin & Moyce, nothing lost. (WCSPH's
-/// lagged 6 % at T = 2.5 before the density core stopped its particles pairing up.)
+/// The surge front at T = 1.2, 2 and 2.5 within 5 % of Martin & Moyce, nothing lost.
 fn dam_break_front(kind: SolverKind) {
     let mut app = app_with("dam-break", Some(2000), |s| s.physics.solver = kind);
     let n0 = app.world().resource::<Particles>().len();

@@ -108,6 +108,17 @@ impl SphParams {
 }
 
 impl SphParams {
+    /// The factor g of the density's gradient, poly6's and its core's: ∇_i of W_ij and the core
+    /// term is r g for the offset r = x_i − x_j at squared distance `r2` < h² (a neighbour; the
+    /// pair loops have tested that already). The pressure force is built on it, and so is
+    /// anything that measures that force's virial.
+    #[inline]
+    pub fn density_grad_factor(&self, kernels: &Kernels, r2: f32) -> f32 {
+        debug_assert!(r2 < kernels.h2, "not a neighbour: r² = {r2}");
+        let d = kernels.h2 - r2;
+        kernels.poly6_grad_factor() * d * d + self.core.grad_factor(r2)
+    }
+
     /// Compression energy per unit mass e(ρ) = ∫_ρ₀^ρ p/ρ'² dρ' (J/kg) of the clamped Tait law:
     /// what a compressed particle can give back as motion.
     pub fn compression_energy(&self, rho: f32) -> f64 {
@@ -255,7 +266,7 @@ pub fn force_chunk<const VISCOUS: bool, const TENSION: bool>(
     let mut moment = ForceReport::default();
     let m = params.mass;
     let coincident2 = (COINCIDENT_FRACTION * kernels.h).powi(2);
-    let (grad_factor, visc_factor) = (kernels.poly6_grad_factor(), kernels.visc_lap_factor());
+    let visc_factor = kernels.visc_lap_factor();
     // Neighbour indices of the particle in hand, reused across the chunk.
     let mut near: Vec<u32> = Vec::with_capacity(64);
     for (k, a) in acc.iter_mut().enumerate() {
@@ -285,8 +296,7 @@ pub fn force_chunk<const VISCOUS: bool, const TENSION: bool>(
             let j = j as usize;
             let r = xi - pos[j];
             let r2 = r.length_squared();
-            let d = kernels.h2 - r2;
-            let w = grad_factor * d * d + params.core.grad_factor(r2);
+            let w = params.density_grad_factor(kernels, r2);
             let inv_rho_j = inv_density[j];
             f_press -= r * (w * (p_over_rho2 + pressure_term[j]));
             trace -= r2 * w * inv_rho_j;
@@ -296,7 +306,8 @@ pub fn force_chunk<const VISCOUS: bool, const TENSION: bool>(
                 f_visc += (vel[j] - vi) * (lap * inv_rho_j);
             }
             if TENSION {
-                // Kernels::cohesion, on the d already in hand.
+                // Kernels::cohesion inlined (the pair is within h, so no test).
+                let d = kernels.h2 - r2;
                 f_cohesion -= r * (d * d * r2);
             }
         }
