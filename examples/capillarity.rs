@@ -6,6 +6,7 @@ use glam::Vec2;
 use mazeflow::sim::fluid::Fluid;
 use mazeflow::sim::fluid::kernels::Kernels;
 use mazeflow::sim::fluid::particles::ParticleStore;
+use mazeflow::sim::fluid::stats;
 use mazeflow::sim::geom::Aabb;
 use mazeflow::sim::physics::{Physics, SolverKind};
 use mazeflow::sim::walls::WallSet;
@@ -40,11 +41,9 @@ fn centroid(fluid: &Fluid) -> Vec2 {
     fluid.store.pos.iter().copied().sum::<Vec2>() / fluid.store.len() as f32
 }
 
-/// Largest distance from the centroid over the radius of the circle of equal area.
+/// [`stats::roundness`] of the drop, each particle standing for dx² of water.
 fn roundness(fluid: &Fluid) -> f32 {
-    let c = centroid(fluid);
-    let radius = (fluid.store.len() as f32 * DX * DX / std::f32::consts::PI).sqrt();
-    fluid.store.pos.iter().map(|p| p.distance(c)).fold(0.0, f32::max) / radius
+    stats::roundness(&fluid.store.pos, DX * DX).expect("the drop has particles")
 }
 
 /// The mean over the particles within half a radius of the centre of the Tait pressure and of

@@ -6,6 +6,7 @@ use glam::Vec2;
 use mazeflow::sim::fluid::Fluid;
 use mazeflow::sim::fluid::kernels::Kernels;
 use mazeflow::sim::fluid::particles::ParticleStore;
+use mazeflow::sim::fluid::stats;
 use mazeflow::sim::geom::Aabb;
 use mazeflow::sim::physics::{Physics, SolverKind};
 use mazeflow::sim::walls::WallSet;
@@ -34,14 +35,9 @@ fn square_drop(sigma: f32) -> Fluid {
     Fluid::new(&physics, WallSet::for_physics(domain, vec![], &physics), store)
 }
 
-/// The largest distance from the centroid over the radius of the circle of the same area
-/// (N dx²): √(π/2) ≈ 1.25 for a square, 1 for a circle, a little over (half a spacing) for a
-/// circle of particles.
+/// [`stats::roundness`] of the drop, each particle standing for dx² of water.
 fn roundness(fluid: &Fluid) -> f32 {
-    let pos = &fluid.store.pos;
-    let centre = pos.iter().copied().sum::<Vec2>() / pos.len() as f32;
-    let radius = (pos.len() as f32 * DX * DX / std::f32::consts::PI).sqrt();
-    pos.iter().map(|p| p.distance(centre)).fold(0.0, f32::max) / radius
+    stats::roundness(&fluid.store.pos, DX * DX).expect("the drop has particles")
 }
 
 /// The cohesive pair energy ½ Σ_ij s u(r_ij) (J per metre of depth), by brute force.

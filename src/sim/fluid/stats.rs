@@ -23,6 +23,20 @@ pub fn front(pos: &[Vec2], quantile: f32) -> Option<f32> {
     Some(*x)
 }
 
+/// How far a body of fluid is from round: the largest distance of a particle from the
+/// centroid over the radius of the circle of the same area, N × `area_per_particle` (m²). A
+/// square reads √(π/2) ≈ 1.25 (1.21 for a lattice's sites), a disc about 1 (0.99 for a
+/// lattice's sites, 1.03 to 1.05 for a settled drop). `None` with no particle or no area.
+pub fn roundness(pos: &[Vec2], area_per_particle: f32) -> Option<f32> {
+    let area = pos.len() as f32 * area_per_particle;
+    if pos.is_empty() || !(area > 0.0 && area.is_finite()) {
+        return None;
+    }
+    let centre = pos.iter().copied().sum::<Vec2>() / pos.len() as f32;
+    let radius = (area / std::f32::consts::PI).sqrt();
+    Some(pos.iter().map(|p| p.distance(centre)).fold(0.0, f32::max) / radius)
+}
+
 /// A snapshot of the fluid's health.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct FluidStats {
@@ -77,6 +91,23 @@ impl FluidStats {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn roundness_tells_a_square_from_a_disc() {
+        let sites = |inside: &dyn Fn(Vec2) -> bool| -> Vec<Vec2> {
+            (0..40 * 40)
+                .map(|k| Vec2::new((k % 40) as f32 - 19.5, (k / 40) as f32 - 19.5))
+                .filter(|&p| inside(p))
+                .collect()
+        };
+        let square = roundness(&sites(&|p| p.x.abs() < 15.0 && p.y.abs() < 15.0), 1.0).unwrap();
+        assert!((square - 1.21).abs() < 0.01, "{square}");
+        let disc = roundness(&sites(&|p| p.length() < 15.0), 1.0).unwrap();
+        assert!((0.97..1.03).contains(&disc), "{disc}");
+        assert_eq!(roundness(&[], 1.0), None);
+        assert_eq!(roundness(&[Vec2::ZERO], 0.0), None);
+        assert_eq!(roundness(&[Vec2::ZERO], f32::NAN), None);
+    }
 
     #[test]
     fn the_robust_front_ignores_a_lone_splash() {
