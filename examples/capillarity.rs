@@ -38,7 +38,7 @@ fn drop(inside: impl Fn(Vec2) -> bool, physics: Physics) -> Fluid {
 }
 
 fn centroid(fluid: &Fluid) -> Vec2 {
-    fluid.store.pos.iter().copied().sum::<Vec2>() / fluid.store.len() as f32
+    stats::centroid(&fluid.store.pos).expect("the drop has particles")
 }
 
 /// [`stats::roundness`] of the drop, each particle standing for dx² of water.

@@ -11,6 +11,7 @@ use mazeflow::headless::FRAME;
 use mazeflow::plugins::fluid_plugin::{FluidConfig, FluidCounters, FluidSolver, Particles};
 use mazeflow::plugins::scene_plugin::SceneSources;
 use mazeflow::plugins::tool_plugin::UseTool;
+use mazeflow::sim::fluid::stats;
 use mazeflow::sim::maze::MazeSettings;
 use mazeflow::sim::physics::{Physics, SolverKind};
 use mazeflow::sim::tools::Tool;
@@ -58,8 +59,7 @@ fn a_value_within_the_bounds_reaches_the_solver_unchanged() {
 
 /// The centre of the water now.
 fn centre(app: &App) -> Vec2 {
-    let p = &app.world().resource::<Particles>().pos;
-    p.iter().copied().sum::<Vec2>() / p.len() as f32
+    stats::centroid(&app.world().resource::<Particles>().pos).expect("there is water")
 }
 
 #[test]

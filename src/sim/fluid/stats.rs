@@ -23,16 +23,21 @@ pub fn front(pos: &[Vec2], quantile: f32) -> Option<f32> {
     Some(*x)
 }
 
+/// The mean position of `pos`; `None` with no particle.
+pub fn centroid(pos: &[Vec2]) -> Option<Vec2> {
+    (!pos.is_empty()).then(|| pos.iter().copied().sum::<Vec2>() / pos.len() as f32)
+}
+
 /// How far a body of fluid is from round: the largest distance of a particle from the
 /// centroid over the radius of the circle of the same area, N × `area_per_particle` (m²). A
 /// square reads √(π/2) ≈ 1.25 (1.21 for a lattice's sites), a disc about 1 (0.99 for a
 /// lattice's sites, 1.03 to 1.05 for a settled drop). `None` with no particle or no area.
 pub fn roundness(pos: &[Vec2], area_per_particle: f32) -> Option<f32> {
     let area = pos.len() as f32 * area_per_particle;
-    if pos.is_empty() || !(area > 0.0 && area.is_finite()) {
+    if !(area > 0.0 && area.is_finite()) {
         return None;
     }
-    let centre = pos.iter().copied().sum::<Vec2>() / pos.len() as f32;
+    let centre = centroid(pos)?;
     let radius = (area / std::f32::consts::PI).sqrt();
     Some(pos.iter().map(|p| p.distance(centre)).fold(0.0, f32::max) / radius)
 }
@@ -104,6 +109,8 @@ mod tests {
         assert!((square - 1.21).abs() < 0.01, "{square}");
         let disc = roundness(&sites(&|p| p.length() < 15.0), 1.0).unwrap();
         assert!((0.97..1.03).contains(&disc), "{disc}");
+        assert_eq!(centroid(&[Vec2::ZERO, Vec2::new(2.0, 4.0)]), Some(Vec2::new(1.0, 2.0)));
+        assert_eq!(centroid(&[]), None);
         assert_eq!(roundness(&[], 1.0), None);
         assert_eq!(roundness(&[Vec2::ZERO], 0.0), None);
         assert_eq!(roundness(&[Vec2::ZERO], f32::NAN), None);
