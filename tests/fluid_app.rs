@@ -185,8 +185,8 @@ fn pressure_at(app: &App, y: f32) -> (f32, f32) {
 fn hydrostatic_tank_settles_to_rho_g_d() {
     let tank = settle_tank(SolverKind::Wcsph, None);
     tank.assert_pressure(0.03);
-    // The density's core keeps particles from pairing up: without it, 1143 of these 1444 had a
-    // neighbour within 0.2 spacings and the tank read 8 % low.
+    // The density's core keeps particles from pairing up, which leaves the tank short of
+    // ρ₀ g d.
     assert!(tank.closest > 0.5, "two particles {} spacings apart", tank.closest);
     // The depth is the fill's: what settling and packing took off the top is under 12 %.
     assert!(tank.expected[1] > 0.88 * 1000.0 * 9.81 * 0.5, "{}", tank.expected[1]);

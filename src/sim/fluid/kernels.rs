@@ -17,11 +17,10 @@ pub const CORE_RADIUS: f32 = 0.9;
 
 /// The short-range core WCSPH adds to the density, β Σ_(j≠i) (r_c² − r²)³ for r < r_c.
 ///
-/// Poly6's gradient vanishes as two particles close in, so under pressure they pair up: in a
-/// settled tank 1143 of 1444 particles had a neighbour within 0.2 spacings, and pairs carry
-/// less pressure than a lattice (the tank read 8 % under ρ₀ g d). As part of the density the
-/// core enters the pressure force through its gradient, so the force stays the exact gradient
-/// of the compression energy (`docs/design.md`).
+/// Poly6's gradient vanishes as two particles close in, so under pressure they would pair up,
+/// and pairs carry less pressure than a lattice. As part of the density the core enters the
+/// pressure force through its gradient, so the force stays the exact gradient of the
+/// compression energy (`docs/design.md`).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct DensityCore {
     /// r_c² (m²).
