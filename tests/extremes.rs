@@ -113,7 +113,9 @@ fn zero_and_one_particle() {
     let mut app = with_particles(&[(Vec2::new(2.0, 2.0), Vec2::ZERO)], |_| {});
     run_checked(&mut app, 1.0, "one particle");
     let p = app.world().resource::<Particles>().pos[0];
-    assert!(p.y < 0.01, "it fell to the floor: {p}");
+    // A particle rests half a spacing off a wall, as a filled block's first row does.
+    let spacing = app.world().resource::<FluidSolver>().physics().spacing;
+    assert!((p.y - 0.5 * spacing).abs() < 1e-4, "it fell to the floor: {p}, spacing {spacing}");
 }
 
 #[test]

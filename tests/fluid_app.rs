@@ -195,26 +195,27 @@ fn hydrostatic_tank_settles_to_rho_g_d() {
     assert!(tank.v_rms < 0.03, "settled: RMS speed {} m/s", tank.v_rms);
 }
 
-/// PBF has no equation of state: its pressure is Λ, the λs of a substep's iterations, which at
-/// rest must balance gravity whether or not the iterations converged.
+/// PBF has no equation of state: its pressure is the virial of the forces its corrections
+/// were, which at rest carry the fluid's weight whether or not the iterations converged.
 #[test]
 fn pbf_hydrostatic_tank_reads_rho_g_d() {
     let tank = settle_tank(SolverKind::Pbf, None);
-    // Four Jacobi iterations at 1/120 s do not hold a 1 m column: it settles 7 % compressed,
-    // keeps sloshing at about 0.33 m/s RMS, and reads 20 % low a quarter of the way up, 12 % at
-    // half and 5 % at three quarters (measured). Bounds that catch a solve that runs away or
-    // a gross error in the Λ-to-pressure factor, not a claim of rest.
-    tank.assert_pressure(0.25);
+    // Four Jacobi iterations at 1/120 s do not hold a 1 m column: it settles 5 % compressed,
+    // yet its pressure reads ρ₀ g d to 3 % (measured).
+    tank.assert_pressure(0.05);
     assert!(tank.density_error < 0.10, "mean density error {}", tank.density_error);
-    assert!(tank.v_rms < 0.5, "RMS speed {} m/s", tank.v_rms);
+    // Calm: 0.06 m/s RMS (measured). With particles kept only a hair off the floor instead of
+    // half a spacing, its bottom rows fizzed and the tank moved at 0.33 m/s.
+    assert!(tank.v_rms < 0.15, "RMS speed {} m/s", tank.v_rms);
 }
 
 #[test]
-fn pbf_balanced_preset_holds_the_tank_within_10_percent() {
+fn pbf_balanced_preset_holds_the_tank_within_3_percent() {
     let tank = settle_tank(SolverKind::Pbf, Some(Preset::Balanced));
-    tank.assert_pressure(0.10);
+    tank.assert_pressure(0.03);
     assert!(tank.density_error < 0.03, "mean density error {}", tank.density_error);
-    assert!(tank.v_rms < 0.5, "RMS speed {} m/s", tank.v_rms);
+    // Calm: 0.04 m/s RMS (measured; 0.24 m/s before the floor stopped fizzing).
+    assert!(tank.v_rms < 0.1, "RMS speed {} m/s", tank.v_rms);
 }
 
 /// The heights, as fractions of the surface's, the pressure profile is read at.
@@ -243,9 +244,10 @@ impl Tank {
     }
 }
 
-/// The 1 m tank of 1500 particles settled for two seconds, then measured over half a second so
-/// what is left of the settling waves cancels out; nothing may escape or turn non-finite. The
-/// profile is read a quarter, half and three quarters of the way up to the surface.
+/// The 1 m tank of 1500 particles settled for three seconds, then measured over one and a half
+/// (a PBF tank's settling waves swing a shorter average by 2-3 %); nothing may escape or turn
+/// non-finite. The profile is read a quarter, half and three quarters of the way up to the
+/// surface.
 fn settle_tank(kind: SolverKind, preset: Option<Preset>) -> Tank {
     let mut app = app_with("hydrostatic", Some(1500), |s| {
         s.physics.solver = kind;
@@ -253,16 +255,17 @@ fn settle_tank(kind: SolverKind, preset: Option<Preset>) -> Tank {
             p.apply(&mut s.physics);
         }
     });
-    run_for(&mut app, 2.0);
+    run_for(&mut app, 3.0);
     let top = |app: &App| app.world().resource::<Particles>().pos.iter().map(|p| p.y).fold(0.0, f32::max);
     let surface = top(&app);
     let (mut measured, mut expected) = ([0.0; 3], [0.0; 3]);
-    for _ in 0..30 {
+    const FRAMES: u32 = 90;
+    for _ in 0..FRAMES {
         app.update();
         for (k, h) in PROFILE.iter().enumerate() {
             let (m, e) = pressure_at(&app, h * surface);
-            measured[k] += m / 30.0;
-            expected[k] += e / 30.0;
+            measured[k] += m / FRAMES as f32;
+            expected[k] += e / FRAMES as f32;
         }
     }
     let s = summary(&app);

@@ -131,8 +131,8 @@ fn pbf_xsph_acts_as_a_viscosity_of_c_h2_over_20_dt() {
     let physics = Physics { solver: SolverKind::Pbf, spacing: 0.005, xsph: c, max_dt: dt, ..Physics::default() };
     let nu = c * physics.h() * physics.h() / (20.0 * dt);
     let (worst, at_wall) = departure(physics, nu, Some(dt));
-    // 20 particles across: within 6 % of the centre speed (5.7 %, at the walls), slipping at
-    // the walls at 12 % of it: XSPH's wall drag is the walls' kernel share, not a gradient.
-    assert!(worst < 0.06, "largest departure {:.1} % of the centre speed", 100.0 * worst);
+    // 20 particles across: within 8 % of the centre speed (7.3 %, at the walls), slipping at
+    // the walls at 14 % of it: XSPH's wall drag is the walls' kernel share, not a gradient.
+    assert!(worst < 0.08, "largest departure {:.1} % of the centre speed", 100.0 * worst);
     assert!(at_wall.abs() < 0.15, "speed at the wall {:.1} % of the centre speed", 100.0 * at_wall);
 }

@@ -162,8 +162,8 @@ impl Physics {
 pub enum Preset {
     /// PBF, 2 iterations, substeps up to 1/120 s: the cheapest run on the front.
     Fast,
-    /// PBF, 10 iterations, substeps up to 1/120 s, XSPH 0.8: the 8k dam break within 5 % of
-    /// Martin & Moyce under 3 % mean density error.
+    /// PBF, 10 iterations, substeps up to 1/120 s, XSPH 0.3: the 8k dam break within 3 % of
+    /// Martin & Moyce under 2.5 % mean density error.
     Balanced,
     /// WCSPH at full stiffness: about 0.1 % density error at ten times the cost.
     Accurate,
@@ -196,13 +196,13 @@ impl Preset {
                 p.xsph = d.xsph;
             }
             Self::Balanced => {
-                // XSPH is PBF's only dissipation: at 0.1, the iterations that hold the density
-                // also let the surge run ahead of the experiment.
+                // XSPH is PBF's only dissipation: at 0.1 the surge runs 2 % ahead of the
+                // experiment, at 0.3 it keeps within 2 % (`docs/measurements.md`).
                 p.solver = SolverKind::Pbf;
                 p.iterations = 10;
                 p.max_dt = d.max_dt;
                 p.cfl = d.cfl;
-                p.xsph = 0.8;
+                p.xsph = 0.3;
             }
             Self::Accurate => {
                 p.solver = SolverKind::Wcsph;

@@ -101,8 +101,8 @@ impl TradeRow {
 /// iterations × longest substep × XSPH viscosity.
 ///
 /// XSPH is an axis because it is PBF's only dissipation: held incompressible by many
-/// iterations, PBF's surge ran 10 % ahead of Martin & Moyce at the default c = 0.1, where
-/// WCSPH's viscosity slows it as the experiment's floor did.
+/// iterations, PBF's surge runs ahead of Martin & Moyce at the default c = 0.1, where WCSPH's
+/// viscosity slows it as the experiment's floor did; 0.3 is the `balanced` preset's.
 pub fn default_configs(particles: &[usize]) -> Vec<TradeConfig> {
     let mut out = Vec::new();
     let xsph = Physics::default().xsph;
@@ -113,7 +113,7 @@ pub fn default_configs(particles: &[usize]) -> Vec<TradeConfig> {
         }
         for iterations in [2, 4, 10] {
             for max_dt in [1.0 / 60.0, 1.0 / 120.0, 1.0 / 240.0] {
-                for xsph in [xsph, 0.8] {
+                for xsph in [xsph, 0.3] {
                     let k_gas = 5.7e5;
                     out.push(TradeConfig { solver: SolverKind::Pbf, particles: n, k_gas, iterations, max_dt, xsph });
                 }
@@ -293,11 +293,11 @@ mod tests {
 
     #[test]
     fn the_balanced_preset_holds_the_8k_dam_break_to_the_target() {
-        // Issue 5's target, its accuracy half (the time is the benchmark's): front within 5 %
-        // of Martin & Moyce at every scored T, mean density error at most 3 %, nothing lost.
+        // The robust front within 3 % of Martin & Moyce at every scored T (measured: within
+        // 1.7 %), mean density error at most 2.5 % (measured 2.24 %), nothing lost.
         let r = balanced(8000);
-        assert!(r.front_error() <= 0.05, "fronts {:?}", r.front_errors);
-        assert!(r.mean_density_error <= 0.03, "mean density error {}", r.mean_density_error);
+        assert!(r.front_error() <= 0.03, "fronts {:?}", r.front_errors);
+        assert!(r.mean_density_error <= 0.025, "mean density error {}", r.mean_density_error);
         assert_eq!(r.escaped, 0);
     }
 

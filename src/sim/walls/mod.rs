@@ -107,16 +107,20 @@ impl WallSet {
     }
 
     /// The walls and domain as the solver with `physics` needs them: cells of h, particles kept
-    /// a small offset off every surface.
+    /// half a spacing off every surface.
     pub fn for_physics(domain: Aabb, walls: Vec<Aabb>, physics: &Physics) -> Self {
         Self::new(domain, walls, physics.h(), Self::default_offset(domain, physics.spacing))
     }
 
-    /// The particle offset used by `new` for particle spacing `dx` in a domain: small against the
-    /// spacing, yet many float ulps at the domain's largest coordinate.
+    /// The particle offset used by `new` for particle spacing `dx` in a domain: half a spacing
+    /// (and no less than many float ulps at the domain's largest coordinate). A particle stands
+    /// for a dx × dx square of water, so its centre rests where a freshly filled block's first
+    /// row does, dx/2 off the wall. Kept only a hair off, the bottom row of a tank was driven
+    /// onto the wall line, and a PBF tank at rest fizzed there at 0.6-0.9 m/s
+    /// (`docs/measurements.md`).
     pub fn default_offset(domain: Aabb, dx: f32) -> f32 {
         let extent = domain.min.abs().max(domain.max.abs()).max_element();
-        (1e-3 * dx).max(64.0 * f32::EPSILON * extent)
+        (0.5 * dx).max(64.0 * f32::EPSILON * extent)
     }
 
     /// The same walls laid out for `physics` (its h and spacing).

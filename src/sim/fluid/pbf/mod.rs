@@ -8,11 +8,11 @@
 //! the density of the kernel share they hide, and that share's gradient pushes back through the
 //! particle's own λ. Swept collision afterwards is still the guarantee nothing crosses a wall.
 //!
-//! The λs summed over a substep's iterations, Λ, are kept as a pressure in pascals, so the
-//! pressure view and the hydrostatic check read PBF as they read WCSPH. They are not used to
-//! warm-start the next substep: Λ holds the correction of leftover compression as well as the
-//! balance of gravity, and carried over it feeds back like an integrator winding up
-//! (`docs/design.md`).
+//! The corrections are pair forces, and their virial over a substep's iterations is kept as a
+//! pressure in pascals, so the pressure view and the hydrostatic check read PBF as they read
+//! WCSPH. The λs are not used to warm-start the next substep: they hold the correction of
+//! leftover compression as well as the balance of gravity, and carried over they feed back
+//! like an integrator winding up (`docs/design.md`).
 //!
 //! Slot use in [`ParticleStore`]: `prev` holds x, `pos` x*, `acc` scratch (for the sort by
 //! x*, then the velocities XSPH and vorticity write), `density` ρ, `pressure` λ during the
@@ -131,8 +131,8 @@ struct Consts {
     /// The longest substep (s), sanitised.
     max_dt: f32,
     /// How much of a linear field's gradient the lattice sum Σ_j (f_i + f_j)(m/ρ₀)∇W_ij
-    /// recovers (1; 1 in the continuum): converts Λ to pressure so that a tank at rest reads
-    /// ρ₀ g d.
+    /// recovers (1; 1 in the continuum): −2 M̄ is the lattice's Σ_j (x_i − x_j)·(m/ρ₀)∇W_ij,
+    /// which the walls' hidden share lends to the virial.
     moment: f32,
     /// The spiky gradient's constant times m/ρ₀.
     grad_factor: f32,
@@ -260,18 +260,21 @@ fn solve_once(
     // iterations, and finding them is most of a pass's cost.
     scratch.sort_predicted(hash, store);
     let mut report = search(threads, params, c, walls, scratch, store);
-    scratch.total.clear();
-    scratch.total.resize(store.len(), 0.0);
+    scratch.virial.clear();
+    scratch.virial.resize(store.len(), 0.0);
     for iteration in 0..pbf.iterations {
         corrections(threads, pbf, c, scratch, store, iteration == 0, dt);
         report = lambdas(threads, params, c, scratch, store);
     }
-    // Λ as a pressure: at rest the corrections cancel gravity's g Δt² a substep, M̄ ∇Λ = −g Δt²,
-    // and ∇p = −ρ₀ g, so p = −ρ₀ M̄ Λ / Δt². That holds whether or not the iterations converge:
-    // a steady compression needs no correction of its own.
-    let to_pressure = if dt > 0.0 { -params.rest_density * c.moment / (dt * dt) } else { 0.0 };
-    for (p, &total) in store.pressure.iter_mut().zip(&scratch.total) {
-        *p = total * to_pressure;
+    // The pressure is the virial of the forces the corrections were, F_ij = m c_ij ∇W_ij V / Δt²
+    // (V = m/ρ₀): p_i = (n_i / 2d) Σ_j (x_i − x_j)·F_ij with n_i = ρ_i/m and d = 2. At rest those
+    // forces carry the fluid's weight whether or not the iterations converged, so the tank
+    // reads ρ₀ g d. Taken instead as −ρ₀ M̄ Λ / Δt² from the λs' sum Λ, it ignored that the
+    // gradients move over the iterations and the packing is compressed at depth, and read
+    // 5-20 % under ρ₀ g d at depth (`docs/measurements.md`).
+    let to_pressure = if dt > 0.0 { 0.25 / (dt * dt) } else { 0.0 };
+    for ((p, &virial), &rho) in store.pressure.iter_mut().zip(&scratch.virial).zip(&store.density) {
+        *p = rho * virial * to_pressure;
     }
     report
 }
@@ -288,8 +291,8 @@ fn predict(threads: Threads, store: &mut ParticleStore, gravity: Vec2, dt: f32) 
     });
 }
 
-/// Position corrections from the λs (Jacobi: all computed, then all applied), adding each λ
-/// to the substep's Λ on the way.
+/// Position corrections from the λs (Jacobi: all computed, then all applied), adding their
+/// virial to the substep's on the way.
 ///
 /// s_corr is not a constraint but a fixed repulsion, so it is applied in the first iteration
 /// only: applied in every one, each iteration would push again and add energy.
@@ -313,15 +316,17 @@ fn corrections(
     let total = TOTAL_CORRECTION * c.kernels.h * (dt / c.max_dt).min(1.0);
     // A correction reads only λs and the pair cache, never a position, so each particle moves
     // as soon as its correction is known and the Jacobi update stays all-at-once.
-    let PbfScratch { blocks, total: lambda_sum, .. } = scratch;
+    // The walls' hidden share of the neighbours lends its share of a full lattice's virial
+    // lever, −2 M̄, at the particle's own λ on both sides of the pair, as it lends density.
+    let wall_lever = -4.0 * c.moment;
+    let PbfScratch { blocks, virial, .. } = scratch;
     let blocks = &blocks[..];
-    for_chunks2(threads, &mut pos[..], &mut lambda_sum[..], |first, out, lambda_sum| {
+    for_chunks2(threads, &mut pos[..], &mut virial[..], |first, out, virial| {
         let blk = &blocks[first / CHUNK];
-        for (n, (x, sum)) in out.iter_mut().zip(lambda_sum.iter_mut()).enumerate() {
+        for (n, (x, sum)) in out.iter_mut().zip(virial.iter_mut()).enumerate() {
             let i = first + n;
             let li = lambda[i];
-            *sum += li;
-            let (mut dx, mut dy) = (Vec4::ZERO, Vec4::ZERO);
+            let (mut dx, mut dy, mut lever) = (Vec4::ZERO, Vec4::ZERO, Vec4::ZERO);
             for p in blk.pairs(n).step_by(4) {
                 let js = blk.slots(p);
                 let mut coef = Vec4::splat(li) + Vec4::new(lambda[js[0]], lambda[js[1]], lambda[js[2]], lambda[js[3]]);
@@ -332,7 +337,9 @@ fn corrections(
                 }
                 dx += Vec4::from_slice(&blk.gx[p..p + 4]) * coef;
                 dy += Vec4::from_slice(&blk.gy[p..p + 4]) * coef;
+                lever += Vec4::from_slice(&blk.rg[p..p + 4]) * coef;
             }
+            *sum += lane_sum(lever) + wall_lever * li * blk.boundary[n].share;
             let mut delta = Vec2::new(lane_sum(dx), lane_sum(dy));
             // The wall's share of ∇C_i, through the particle's own λ (λ < 0: away).
             delta -= blk.boundary[n].push * li;

@@ -29,6 +29,9 @@ pub(super) struct PairBlock {
     pub(super) gy: Vec<f32>,
     /// Per pair: W_ij (poly6) from the last density pass; 0 for padding.
     pub(super) w: Vec<f32>,
+    /// Per pair: (x_i − x_j)·(m/ρ₀)∇W_ij from the last density pass, the pair's lever in the
+    /// virial pressure; 0 for padding.
+    pub(super) rg: Vec<f32>,
     /// Per particle: the walls' terms at the predicted position.
     pub(super) boundary: Vec<BoundaryTerms>,
     /// The search's copy of the last cell's candidates.
@@ -151,6 +154,7 @@ impl PairBlock {
             terms.gx.write_to_slice(&mut self.gx[p..p + 4]);
             terms.gy.write_to_slice(&mut self.gy[p..p + 4]);
             terms.w.write_to_slice(&mut self.w[p..p + 4]);
+            (dx * terms.gx + dy * terms.gy).write_to_slice(&mut self.rg[p..p + 4]);
             sums.add(&terms);
         }
         sums
@@ -166,8 +170,10 @@ pub struct PbfScratch {
     pub(super) particles: usize,
     /// Velocities before the prediction, for the governor to roll back to.
     pub(super) vel0: Vec<Vec2>,
-    /// Per particle: Λ, the λ accumulated over this substep's iterations (≤ 0).
-    pub(super) total: Vec<f32>,
+    /// Per particle: Σ over this substep's iterations of Σ_j c_ij (x_i − x_j)·(m/ρ₀)∇W_ij,
+    /// c_ij the pair's correction coefficient (λ_i + λ_j, less s_corr) (m²): the virial
+    /// of the forces the corrections applied, which [`super::solve`] turns into a pressure.
+    pub(super) virial: Vec<f32>,
     /// The cell sort of the predicted positions.
     pub(super) grid: SpatialHash,
 }
@@ -301,6 +307,7 @@ pub(super) fn search(
         b.gx.clear();
         b.gy.clear();
         b.w.clear();
+        b.rg.clear();
         b.start.clear();
         b.start.push(0);
         b.boundary.clear();
@@ -319,6 +326,7 @@ pub(super) fn search(
         blk.gx.resize(pairs, 0.0);
         blk.gy.resize(pairs, 0.0);
         blk.w.resize(pairs, 0.0);
+        blk.rg.resize(pairs, 0.0);
         blk.evaluate(c, n, i, pos)
     })
 }
@@ -429,7 +437,11 @@ mod tests {
             for p in pairs {
                 let j = blk.list[p] as usize;
                 if j == i {
-                    assert_eq!((blk.w[p], blk.gx[p], blk.gy[p]), (0.0, 0.0, 0.0), "padding of {i} adds nothing");
+                    assert_eq!(
+                        (blk.w[p], blk.gx[p], blk.gy[p], blk.rg[p]),
+                        (0.0, 0.0, 0.0, 0.0),
+                        "padding of {i} adds nothing"
+                    );
                 } else {
                     found.push(j);
                 }
