@@ -185,7 +185,7 @@ fn pressure_at(app: &App, y: f32) -> (f32, f32) {
 fn hydrostatic_tank_settles_to_rho_g_d() {
     let tank = settle_tank(SolverKind::Wcsph, None);
     tank.assert_pressure(0.03);
-    // The density's core keeps particles from pairing up, which leaves the tank short of
+    // The density's core keeps particles from pairing up, which would leave the tank short of
     // ρ₀ g d.
     assert!(tank.closest > 0.5, "two particles {} spacings apart", tank.closest);
     // The depth is the fill's: what settling and packing took off the top is under 12 %.
@@ -204,8 +204,7 @@ fn pbf_hydrostatic_tank_reads_rho_g_d() {
     // yet its pressure reads ρ₀ g d to 3 % (measured).
     tank.assert_pressure(0.05);
     assert!(tank.density_error < 0.10, "mean density error {}", tank.density_error);
-    // Calm: 0.06 m/s RMS (measured). With particles kept only a hair off the floor instead of
-    // half a spacing, its bottom rows fizzed and the tank moved at 0.33 m/s.
+    // Calm: 0.06 m/s RMS (measured).
     assert!(tank.v_rms < 0.15, "RMS speed {} m/s", tank.v_rms);
 }
 
@@ -214,7 +213,7 @@ fn pbf_balanced_preset_holds_the_tank_within_3_percent() {
     let tank = settle_tank(SolverKind::Pbf, Some(Preset::Balanced));
     tank.assert_pressure(0.03);
     assert!(tank.density_error < 0.03, "mean density error {}", tank.density_error);
-    // Calm: 0.04 m/s RMS (measured; 0.24 m/s before the floor stopped fizzing).
+    // Calm: 0.04 m/s RMS (measured).
     assert!(tank.v_rms < 0.1, "RMS speed {} m/s", tank.v_rms);
 }
 
@@ -245,8 +244,8 @@ impl Tank {
 }
 
 /// The 1 m tank of 1500 particles settled for three seconds, then measured over one and a half
-/// (a PBF tank's settling waves swing a shorter average by 2-3 %); nothing may escape or turn
-/// non-finite. The profile is read a quarter, half and three quarters of the way up to the
+/// (settling waves swing a half-second average of a PBF tank by 2-3 %); nothing may escape or
+/// turn non-finite. The profile is read a quarter, half and three quarters of the way up to the
 /// surface.
 fn settle_tank(kind: SolverKind, preset: Option<Preset>) -> Tank {
     let mut app = app_with("hydrostatic", Some(1500), |s| {

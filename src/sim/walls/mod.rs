@@ -115,9 +115,8 @@ impl WallSet {
     /// The particle offset used by `new` for particle spacing `dx` in a domain: half a spacing
     /// (and no less than many float ulps at the domain's largest coordinate). A particle stands
     /// for a dx × dx square of water, so its centre rests where a freshly filled block's first
-    /// row does, dx/2 off the wall. Kept only a hair off, the bottom row of a tank was driven
-    /// onto the wall line, and a PBF tank at rest fizzed there at 0.6-0.9 m/s
-    /// (`docs/measurements.md`).
+    /// row does, dx/2 off the wall; a row pressed onto the wall line itself does not settle under
+    /// PBF (`docs/measurements.md`).
     pub fn default_offset(domain: Aabb, dx: f32) -> f32 {
         let extent = domain.min.abs().max(domain.max.abs()).max_element();
         (0.5 * dx).max(64.0 * f32::EPSILON * extent)

@@ -269,9 +269,8 @@ fn solve_once(
     // The pressure is the virial of the forces the corrections were, F_ij = m c_ij ∇W_ij V / Δt²
     // (V = m/ρ₀): p_i = (n_i / 2d) Σ_j (x_i − x_j)·F_ij with n_i = ρ_i/m and d = 2. At rest those
     // forces carry the fluid's weight whether or not the iterations converged, so the tank
-    // reads ρ₀ g d. Taken instead as −ρ₀ M̄ Λ / Δt² from the λs' sum Λ, it ignored that the
-    // gradients move over the iterations and the packing is compressed at depth, and read
-    // 5-20 % under ρ₀ g d at depth (`docs/measurements.md`).
+    // reads ρ₀ g d. It is summed per iteration because each iteration's gradients are its own,
+    // and a packing compressed at depth would make a reading from the λs alone fall short.
     let to_pressure = if dt > 0.0 { 0.25 / (dt * dt) } else { 0.0 };
     for ((p, &virial), &rho) in store.pressure.iter_mut().zip(&scratch.virial).zip(&store.density) {
         *p = rho * virial * to_pressure;
