@@ -2,7 +2,7 @@
 //! `physics:` section, the command line, the panel and the solver all use this one type.
 
 use super::fluid::kernels::{DensityCore, Kernels};
-use super::fluid::pbf::PbfParams;
+use super::fluid::pbf::{MAX_CHEBYSHEV, PbfParams};
 use super::fluid::wcsph::{SphParams, lattice_scale};
 use super::settings::{ANY, Choice, choice_setting, settings};
 use super::walls::WallResponse;
@@ -76,6 +76,9 @@ settings! {
         /// PBF: vorticity confinement ε_ω (1, scaled by the kernel gradient; 0 = off). Beyond 1
         /// it pumps a vortex's energy up tenfold and more.
         pub vorticity: f32 = 0.0, bounds 0.0..=1.0;
+        /// PBF: Chebyshev acceleration of the iterations (Wang 2015), the spectral radius ρ
+        /// assumed of a Jacobi round (1; 0 = plain Jacobi). Past 0.95 resting water boils.
+        pub chebyshev: f32 = 0.0, bounds 0.0..=MAX_CHEBYSHEV;
         /// PBF: longest substep (s).
         pub max_dt: f32 = 1.0 / 120.0, bounds 1e-5..=0.1;
         /// PBF: the fastest particle moves at most this many h per substep (1).
@@ -143,6 +146,7 @@ impl Physics {
             relaxation: self.relaxation,
             xsph: self.xsph,
             vorticity: self.vorticity,
+            chebyshev: self.chebyshev,
             max_dt: self.max_dt,
             cfl: self.cfl,
             ..PbfParams::default()
@@ -162,8 +166,8 @@ impl Physics {
 pub enum Preset {
     /// PBF, 2 iterations, substeps up to 1/120 s: the cheapest run on the front.
     Fast,
-    /// PBF, 10 iterations, substeps up to 1/120 s, XSPH 0.3: the 8k dam break within 3 % of
-    /// Martin & Moyce under 2.5 % mean density error.
+    /// PBF, 7 iterations with Chebyshev's ρ 0.9, substeps up to 1/120 s, XSPH 0.3: the 8k dam
+    /// break within 3 % of Martin & Moyce under 2 % mean density error.
     Balanced,
     /// WCSPH at full stiffness: about 0.1 % density error at ten times the cost.
     Accurate,
@@ -194,12 +198,15 @@ impl Preset {
                 p.max_dt = 1.0 / 120.0;
                 p.cfl = d.cfl;
                 p.xsph = d.xsph;
+                p.chebyshev = d.chebyshev;
             }
             Self::Balanced => {
-                // XSPH is PBF's only dissipation: at 0.1 the surge runs 2 % ahead of the
-                // experiment, at 0.3 it keeps within 2 % (`docs/measurements.md`).
+                // Chebyshev's extrapolation holds the density as well as 14 plain iterations at
+                // half their cost. XSPH is PBF's only dissipation: at 0.1 the surge runs 4.5 %
+                // ahead of the experiment, at 0.3 within 1.5 % (`docs/measurements.md`).
                 p.solver = SolverKind::Pbf;
-                p.iterations = 10;
+                p.iterations = 7;
+                p.chebyshev = 0.9;
                 p.max_dt = d.max_dt;
                 p.cfl = d.cfl;
                 p.xsph = 0.3;
@@ -307,6 +314,7 @@ mod tests {
                 relaxation: f(&b.relaxation),
                 xsph: f(&b.xsph),
                 vorticity: f(&b.vorticity),
+                chebyshev: f(&b.chebyshev),
                 max_dt: f(&b.max_dt),
                 cfl: f(&b.cfl),
                 ..Physics::default()

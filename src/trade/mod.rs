@@ -11,7 +11,7 @@ pub mod plot;
 use crate::sim::catalog::builtin;
 use crate::sim::fluid::Fluid;
 use crate::sim::fluid::stats::{self, FluidStats};
-use crate::sim::physics::{Physics, SolverKind};
+use crate::sim::physics::{Physics, Preset, SolverKind};
 use crate::sim::reference::martin_moyce;
 use crate::sim::scene::Scene;
 use crate::sim::simulation::Simulation;
@@ -37,6 +37,8 @@ pub struct TradeConfig {
     pub max_dt: f32,
     /// PBF XSPH viscosity c (1); unused by WCSPH.
     pub xsph: f32,
+    /// PBF Chebyshev ρ (1; 0 = plain Jacobi); unused by WCSPH.
+    pub chebyshev: f32,
 }
 
 impl TradeConfig {
@@ -45,11 +47,12 @@ impl TradeConfig {
         match self.solver {
             SolverKind::Wcsph => format!("wcsph n={} k={:.1e}", self.particles, self.k_gas),
             SolverKind::Pbf => format!(
-                "pbf n={} it={} dt=1/{:.0} xsph={}",
+                "pbf n={} it={} dt=1/{:.0} xsph={} cheb={}",
                 self.particles,
                 self.iterations,
                 1.0 / self.max_dt,
-                self.xsph
+                self.xsph,
+                self.chebyshev
             ),
         }
     }
@@ -59,8 +62,8 @@ impl TradeConfig {
         let mut scene = builtin("dam-break").map_err(|e| e.to_string())?;
         scene.set_particle_count(self.particles).map_err(|e| e.to_string())?;
         let p = &mut scene.physics;
-        (p.solver, p.k_gas, p.iterations, p.max_dt, p.xsph) =
-            (self.solver, self.k_gas, self.iterations, self.max_dt, self.xsph);
+        (p.solver, p.k_gas, p.iterations, p.max_dt, p.xsph, p.chebyshev) =
+            (self.solver, self.k_gas, self.iterations, self.max_dt, self.xsph, self.chebyshev);
         scene.validate().map_err(|e| e.to_string())?;
         Ok(scene)
     }
@@ -98,24 +101,44 @@ impl TradeRow {
 }
 
 /// The default sweep: both solvers at 2k and 8k particles, WCSPH over stiffness, PBF over
-/// iterations × longest substep × XSPH viscosity.
+/// iterations × longest substep × XSPH viscosity, plain and with Chebyshev's acceleration.
 ///
 /// XSPH is an axis because it is PBF's only dissipation: held incompressible by many
 /// iterations, PBF's surge runs ahead of Martin & Moyce at the default c = 0.1, where WCSPH's
-/// viscosity slows it as the experiment's floor did; 0.3 is the `balanced` preset's.
+/// viscosity slows it as the experiment's floor did; 0.3 is the `balanced` preset's. Chebyshev
+/// runs start at more iterations than its plain delay, below which it changes nothing.
 pub fn default_configs(particles: &[usize]) -> Vec<TradeConfig> {
     let mut out = Vec::new();
-    let xsph = Physics::default().xsph;
+    let d = Physics::default();
+    let mut balanced = d;
+    Preset::Balanced.apply(&mut balanced);
     for &n in particles {
         for k_gas in [5.7e4, 1.9e5, 5.7e5] {
-            let max_dt = 1.0 / 120.0;
-            out.push(TradeConfig { solver: SolverKind::Wcsph, particles: n, k_gas, iterations: 0, max_dt, xsph });
+            let (max_dt, xsph, chebyshev) = (1.0 / 120.0, d.xsph, 0.0);
+            out.push(TradeConfig {
+                solver: SolverKind::Wcsph,
+                particles: n,
+                k_gas,
+                iterations: 0,
+                max_dt,
+                xsph,
+                chebyshev,
+            });
         }
-        for iterations in [2, 4, 10] {
+        for (iterations, chebyshev) in [(2, 0.0), (4, 0.0), (10, 0.0), (4, balanced.chebyshev), (7, balanced.chebyshev)]
+        {
             for max_dt in [1.0 / 60.0, 1.0 / 120.0, 1.0 / 240.0] {
-                for xsph in [xsph, 0.3] {
+                for xsph in [d.xsph, balanced.xsph] {
                     let k_gas = 5.7e5;
-                    out.push(TradeConfig { solver: SolverKind::Pbf, particles: n, k_gas, iterations, max_dt, xsph });
+                    out.push(TradeConfig {
+                        solver: SolverKind::Pbf,
+                        particles: n,
+                        k_gas,
+                        iterations,
+                        max_dt,
+                        xsph,
+                        chebyshev,
+                    });
                 }
             }
         }
@@ -203,7 +226,7 @@ pub fn write_csv(rows: &[TradeRow], path: &Path) -> std::io::Result<()> {
     let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
     writeln!(
         out,
-        "solver,particles,k_gas,iterations,max_dt,xsph,wall_seconds,substeps,front_error_t1.2,front_error_t2.0,\
+        "solver,particles,k_gas,iterations,max_dt,xsph,chebyshev,wall_seconds,substeps,front_error_t1.2,front_error_t2.0,\
          front_error_t2.5,front_error_t3.0,max_front_error,rightmost_error_t1.2,rightmost_error_t2.0,\
          rightmost_error_t2.5,rightmost_error_t3.0,mean_density_error,max_density_error,escaped,pareto"
     )?;
@@ -213,12 +236,13 @@ pub fn write_csv(rows: &[TradeRow], path: &Path) -> std::io::Result<()> {
         let (e, m) = (r.front_errors, r.rightmost_errors);
         writeln!(
             out,
-            "{solver},{},{},{},{},{},{:.4},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.5},{:.4},{},{}",
+            "{solver},{},{},{},{},{},{},{:.4},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.5},{:.4},{},{}",
             c.particles,
             c.k_gas,
             c.iterations,
             c.max_dt,
             c.xsph,
+            c.chebyshev,
             r.wall_seconds,
             r.substeps,
             e[0],
@@ -242,7 +266,6 @@ pub fn write_csv(rows: &[TradeRow], path: &Path) -> std::io::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::physics::Preset;
 
     fn row(cost: f64, front: f64, density: f64, escaped: usize) -> TradeRow {
         TradeRow {
@@ -287,17 +310,17 @@ mod tests {
     fn balanced(particles: usize) -> TradeRow {
         let mut s = Physics::default();
         Preset::Balanced.apply(&mut s);
-        let (k_gas, iterations, max_dt, xsph) = (s.k_gas, s.iterations, s.max_dt, s.xsph);
-        run(&TradeConfig { solver: s.solver, particles, k_gas, iterations, max_dt, xsph }).unwrap()
+        let (k_gas, iterations, max_dt, xsph, chebyshev) = (s.k_gas, s.iterations, s.max_dt, s.xsph, s.chebyshev);
+        run(&TradeConfig { solver: s.solver, particles, k_gas, iterations, max_dt, xsph, chebyshev }).unwrap()
     }
 
     #[test]
     fn the_balanced_preset_holds_the_8k_dam_break_to_the_target() {
         // The robust front within 3 % of Martin & Moyce at every scored T (measured: within
-        // 1.7 %), mean density error at most 2.5 % (measured 2.24 %), nothing lost.
+        // 1.4 %), mean density error at most 2 % (measured 1.62 %), nothing lost.
         let r = balanced(8000);
         assert!(r.front_error() <= 0.03, "fronts {:?}", r.front_errors);
-        assert!(r.mean_density_error <= 0.025, "mean density error {}", r.mean_density_error);
+        assert!(r.mean_density_error <= 0.02, "mean density error {}", r.mean_density_error);
         assert_eq!(r.escaped, 0);
     }
 
@@ -313,7 +336,8 @@ mod tests {
     #[test]
     fn a_small_run_scores_every_time_and_stays_clean() {
         let (k_gas, max_dt, xsph) = (5.7e5, 1.0 / 120.0, 0.1);
-        let config = TradeConfig { solver: SolverKind::Pbf, particles: 300, k_gas, iterations: 2, max_dt, xsph };
+        let config =
+            TradeConfig { solver: SolverKind::Pbf, particles: 300, k_gas, iterations: 2, max_dt, xsph, chebyshev: 0.0 };
         let r = run(&config).unwrap();
         assert!(r.front_errors.iter().all(|e| e.is_finite() && e.abs() < 1.0), "{:?}", r.front_errors);
         assert!(r.mean_density_error.is_finite() && r.escaped == 0 && r.substeps > 0);

@@ -241,6 +241,7 @@ fn fluid_section(ui: &mut egui::Ui, fluid: &mut Physics, emitters: &mut [Emitter
         // Only what the running solver reads: the other's settings would do nothing.
         if fluid.solver == SolverKind::Pbf {
             ui.add(egui::Slider::new(&mut fluid.iterations, b.iterations).logarithmic(true).text("iterations"));
+            ui.add(egui::Slider::new(&mut fluid.chebyshev, b.chebyshev).text("Chebyshev ρ"));
             ui.add(egui::Slider::new(&mut fluid.max_dt, b.max_dt).logarithmic(true).text("max step (s)"));
             ui.add(egui::Slider::new(&mut fluid.cfl, b.cfl).text("CFL (h/step)"));
             ui.add(egui::Slider::new(&mut fluid.xsph, b.xsph).text("XSPH viscosity"));

@@ -36,7 +36,7 @@ use super::threads::{CHUNK, Threads, for_chunks2};
 use super::wcsph::SphParams;
 use crate::sim::walls::WallSet;
 use glam::{Vec2, Vec4};
-use pairs::{lambdas, lane_sum, search};
+use pairs::{Iterate, lambdas, lane_sum, search};
 
 /// The PBF settings of a substep.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -53,6 +53,9 @@ pub struct PbfParams {
     pub wall_drag: f32,
     /// Vorticity-confinement strength ε_ω (m², scaled by the kernel gradient; 0 = off).
     pub vorticity: f32,
+    /// Chebyshev acceleration: the spectral radius ρ assumed of a Jacobi round (1, clamped to
+    /// 0..=[`MAX_CHEBYSHEV`]; 0 = plain Jacobi).
+    pub chebyshev: f32,
     /// Longest substep (s).
     pub max_dt: f32,
     /// CFL number: a particle moves at most this many h per substep.
@@ -92,6 +95,7 @@ impl Default for PbfParams {
             xsph: 0.1,
             wall_drag: 1.0,
             vorticity: 0.0,
+            chebyshev: 0.0,
             max_dt: 1.0 / 120.0,
             cfl: 1.0,
             max_correction: 0.25,
@@ -235,6 +239,41 @@ pub fn solve(
     }
 }
 
+/// Plain Jacobi rounds before Chebyshev's first step (which is plain too). Extrapolating from
+/// the first rounds, whose corrections are mostly the step's fresh compression rather than the
+/// error the iteration is shrinking, made a tank at rest boil (`docs/measurements.md`).
+pub const CHEBYSHEV_DELAY: u32 = 2;
+
+/// The weights ω_k of Chebyshev's semi-iterative method (Wang 2015) over a substep's
+/// iterations: 1 for the first [`CHEBYSHEV_DELAY`] + 1, then ω = 2/(2 − ρ²), then
+/// ω ← 4/(4 − ρ² ω), which tends to 2/(1 + √(1 − ρ²)).
+struct Chebyshev {
+    /// ρ², clamped below 1 so every ω is finite and below 2.
+    rho2: f32,
+    /// The last weight.
+    omega: f32,
+}
+
+impl Chebyshev {
+    fn new(rho: f32) -> Self {
+        let rho = if rho.is_finite() { rho.clamp(0.0, MAX_CHEBYSHEV) } else { 0.0 };
+        Self { rho2: rho * rho, omega: 1.0 }
+    }
+
+    /// The weight of iteration `iteration` (from 0, called in order).
+    fn next(&mut self, iteration: u32) -> f32 {
+        self.omega = match iteration.checked_sub(CHEBYSHEV_DELAY) {
+            None | Some(0) => 1.0,
+            Some(1) => 2.0 / (2.0 - self.rho2),
+            Some(_) => 4.0 / (4.0 - self.rho2 * self.omega),
+        };
+        self.omega
+    }
+}
+
+/// The largest Chebyshev ρ (1): at 0.99 a tank at rest boils at 0.3-1 m/s RMS.
+pub const MAX_CHEBYSHEV: f32 = 0.95;
+
 /// Restores the positions and velocities the substep started from.
 fn roll_back(store: &mut ParticleStore, scratch: &PbfScratch) {
     store.pos.copy_from_slice(&store.prev);
@@ -260,10 +299,11 @@ fn solve_once(
     // iterations, and finding them is most of a pass's cost.
     scratch.sort_predicted(hash, store);
     let mut report = search(threads, params, c, walls, scratch, store);
-    scratch.virial.clear();
-    scratch.virial.resize(store.len(), 0.0);
+    scratch.iterates.clear();
+    scratch.iterates.resize(store.len(), Iterate::default());
+    let mut omega = Chebyshev::new(pbf.chebyshev);
     for iteration in 0..pbf.iterations {
-        corrections(threads, pbf, c, scratch, store, iteration == 0, dt);
+        corrections(threads, pbf, c, scratch, store, iteration == 0, omega.next(iteration), dt);
         report = lambdas(threads, params, c, scratch, store);
     }
     // The pressure is the virial of the forces the corrections were, F_ij = m c_ij ∇W_ij V / Δt²
@@ -272,8 +312,8 @@ fn solve_once(
     // reads ρ₀ g d. It is summed per iteration because each iteration's gradients are its own,
     // and a packing compressed at depth would make a reading from the λs alone fall short.
     let to_pressure = if dt > 0.0 { 0.25 / (dt * dt) } else { 0.0 };
-    for ((p, &virial), &rho) in store.pressure.iter_mut().zip(&scratch.virial).zip(&store.density) {
-        *p = rho * virial * to_pressure;
+    for ((p, it), &rho) in store.pressure.iter_mut().zip(&scratch.iterates).zip(&store.density) {
+        *p = rho * it.virial * to_pressure;
     }
     report
 }
@@ -291,10 +331,12 @@ fn predict(threads: Threads, store: &mut ParticleStore, gravity: Vec2, dt: f32) 
 }
 
 /// Position corrections from the λs (Jacobi: all computed, then all applied), adding their
-/// virial to the substep's on the way.
+/// virial to the substep's on the way. With `omega` ≠ 1 the Jacobi result x̂ is extrapolated
+/// from the position before the last iteration, x ← x_last + ω (x̂ − x_last) (Chebyshev).
 ///
 /// s_corr is not a constraint but a fixed repulsion, so it is applied in the first iteration
 /// only: applied in every one, each iteration would push again and add energy.
+#[allow(clippy::too_many_arguments)]
 fn corrections(
     threads: Threads,
     pbf: &PbfParams,
@@ -302,6 +344,7 @@ fn corrections(
     scratch: &mut PbfScratch,
     store: &mut ParticleStore,
     with_scorr: bool,
+    omega: f32,
     dt: f32,
 ) {
     let ParticleStore { pos, pressure, prev, vel, .. } = store;
@@ -318,11 +361,11 @@ fn corrections(
     // The walls' hidden share of the neighbours lends its share of a full lattice's virial
     // lever, −2 M̄, at the particle's own λ on both sides of the pair, as it lends density.
     let wall_lever = -4.0 * c.moment;
-    let PbfScratch { blocks, virial, .. } = scratch;
+    let PbfScratch { blocks, iterates, .. } = scratch;
     let blocks = &blocks[..];
-    for_chunks2(threads, &mut pos[..], &mut virial[..], |first, out, virial| {
+    for_chunks2(threads, &mut pos[..], &mut iterates[..], |first, out, iterates| {
         let blk = &blocks[first / CHUNK];
-        for (n, (x, sum)) in out.iter_mut().zip(virial.iter_mut()).enumerate() {
+        for (n, (x, it)) in out.iter_mut().zip(iterates.iter_mut()).enumerate() {
             let i = first + n;
             let li = lambda[i];
             let (mut dx, mut dy, mut lever) = (Vec4::ZERO, Vec4::ZERO, Vec4::ZERO);
@@ -338,13 +381,19 @@ fn corrections(
                 dy += Vec4::from_slice(&blk.gy[p..p + 4]) * coef;
                 lever += Vec4::from_slice(&blk.rg[p..p + 4]) * coef;
             }
-            *sum += lane_sum(lever) + wall_lever * li * blk.boundary[n].share;
+            let virial = it.virial + lane_sum(lever) + wall_lever * li * blk.boundary[n].share;
             let mut delta = Vec2::new(lane_sum(dx), lane_sum(dy));
             // The wall's share of ∇C_i, through the particle's own λ (λ < 0: away).
             delta -= blk.boundary[n].push * li;
             let d = if delta.is_finite() { delta.clamp_length_max(cap) } else { Vec2::ZERO };
+            let (mut next, mut next_virial) = (*x + d, virial);
+            if omega != 1.0 {
+                next = it.last_x + (next - it.last_x) * omega;
+                next_virial = it.last_virial + (virial - it.last_virial) * omega;
+            }
+            (it.last_x, it.last_virial, it.virial) = (*x, it.virial, next_virial);
             let predicted = prev[i] + vel[i] * dt;
-            *x = predicted + (*x + d - predicted).clamp_length_max(total);
+            *x = predicted + (next - predicted).clamp_length_max(total);
         }
     });
 }
@@ -367,10 +416,62 @@ pub const MIN_DT_FRACTION: f32 = 64.0;
 
 #[cfg(test)]
 mod tests {
-    use super::{Consts, PbfParams};
+    use super::{CHEBYSHEV_DELAY, Chebyshev, Consts, MAX_CHEBYSHEV, PbfParams};
     use crate::sim::catalog::builtin;
     use crate::sim::physics::SolverKind;
     use crate::sim::simulation::Simulation;
+
+    #[test]
+    fn chebyshev_weights_start_plain_and_rise_to_the_optimum() {
+        for rho in [0.5, 0.9, MAX_CHEBYSHEV, 1.0, 7.0] {
+            let mut cheb = Chebyshev::new(rho);
+            let omegas: Vec<f32> = (0..40).map(|k| cheb.next(k)).collect();
+            let rho = rho.min(MAX_CHEBYSHEV);
+            let optimum = 2.0 / (1.0 + (1.0 - rho * rho).sqrt());
+            assert!(omegas[..=CHEBYSHEV_DELAY as usize].iter().all(|&w| w == 1.0), "ρ {rho}: {omegas:?}");
+            assert!(omegas.windows(2).skip(CHEBYSHEV_DELAY as usize + 1).all(|w| w[1] <= w[0]), "ρ {rho}: {omegas:?}");
+            assert!((omegas[39] - optimum).abs() < 1e-4 && optimum < 2.0, "ρ {rho}: {} against {optimum}", omegas[39]);
+        }
+        // Off, or not a number: plain Jacobi.
+        for rho in [0.0, f32::NAN, -1.0] {
+            let mut cheb = Chebyshev::new(rho);
+            assert!((0..10).all(|k| cheb.next(k) == 1.0), "ρ {rho}");
+        }
+    }
+
+    /// A 1500-particle tank at rest after 3 s with `iterations`, XSPH `xsph` and Chebyshev
+    /// `rho`: its mean compression and RMS speed.
+    fn tank(iterations: u32, xsph: f32, rho: f32) -> (f32, f64) {
+        let mut scene = builtin("hydrostatic").unwrap();
+        scene.set_particle_count(1500).unwrap();
+        let p = &mut scene.physics;
+        (p.solver, p.iterations, p.xsph, p.chebyshev) = (SolverKind::Pbf, iterations, xsph, rho);
+        let mut sim = Simulation::from_scene(&scene).fluid;
+        for _ in 0..180 {
+            sim.step(1.0 / 60.0);
+        }
+        let s = sim.stats();
+        assert_eq!(s.escaped + s.nonfinite, 0, "ρ {rho}, {iterations} iterations, XSPH {xsph}");
+        let mass = f64::from(sim.solver.params().mass);
+        (s.mean_density_error, (2.0 * s.kinetic_energy / (mass * s.particles as f64)).sqrt())
+    }
+
+    #[test]
+    fn chebyshev_holds_a_tank_closer_to_rest_density_at_the_same_cost() {
+        let (plain, _) = tank(7, 0.3, 0.0);
+        let (fast, v_rms) = tank(7, 0.3, 0.9);
+        // At the top of its range, with many iterations and no XSPH to damp what it overshoots,
+        // the water stirs (plain Jacobi at 2 iterations and no XSPH reaches 2.9 m/s RMS) but
+        // stays finite and in the tank.
+        let (_, stirred) = tank(100, 0.0, MAX_CHEBYSHEV);
+        println!(
+            "7 iterations: compression {plain:.4} plain, {fast:.4} at ρ 0.9 ({v_rms:.3} m/s RMS); \
+             ρ {MAX_CHEBYSHEV} at 100 and no XSPH: {stirred:.3} m/s RMS"
+        );
+        assert!(fast < 0.8 * plain, "compression {fast} with Chebyshev, {plain} without");
+        assert!(v_rms < 0.1, "RMS speed {v_rms} m/s");
+        assert!(stirred < 1.0, "RMS speed {stirred} m/s at the top of the range");
+    }
 
     #[test]
     fn the_lattice_recovers_most_of_a_gradient_at_any_smoothing_ratio() {

@@ -170,12 +170,23 @@ pub struct PbfScratch {
     pub(super) particles: usize,
     /// Velocities before the prediction, for the governor to roll back to.
     pub(super) vel0: Vec<Vec2>,
-    /// Per particle: Σ over this substep's iterations of Σ_j c_ij (x_i − x_j)·(m/ρ₀)∇W_ij,
-    /// c_ij the pair's correction coefficient (λ_i + λ_j, less s_corr) (m²): the virial
-    /// of the forces the corrections applied, which [`super::solve`] turns into a pressure.
-    pub(super) virial: Vec<f32>,
+    /// Per particle: the solve's state across this substep's iterations.
+    pub(super) iterates: Vec<Iterate>,
     /// The cell sort of the predicted positions.
     pub(super) grid: SpatialHash,
+}
+
+/// One particle's state across a substep's iterations.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct Iterate {
+    /// Σ over the iterations of Σ_j c_ij (x_i − x_j)·(m/ρ₀)∇W_ij, c_ij the pair's correction
+    /// coefficient (λ_i + λ_j, less s_corr) (m²): the virial of the forces the corrections
+    /// applied, which [`super::solve`] turns into a pressure.
+    pub(super) virial: f32,
+    /// The position before the last iteration (m), which Chebyshev's step extrapolates from.
+    pub(super) last_x: Vec2,
+    /// The virial before the last iteration (m²), extrapolated alike.
+    pub(super) last_virial: f32,
 }
 
 impl PbfScratch {
