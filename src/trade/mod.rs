@@ -105,8 +105,8 @@ impl TradeRow {
 ///
 /// XSPH is an axis because it is PBF's only dissipation: held incompressible by many
 /// iterations, PBF's surge runs ahead of Martin & Moyce at the default c = 0.1, where WCSPH's
-/// viscosity slows it as the experiment's floor did; 0.3 is the `balanced` preset's. Chebyshev
-/// runs start at more iterations than its plain delay, below which it changes nothing.
+/// viscosity slows it as the experiment's floor did; 0.3 is the `balanced` preset's. Chebyshev's
+/// rows start at 4 iterations: its first three are plain, so fewer would repeat plain rows.
 pub fn default_configs(particles: &[usize]) -> Vec<TradeConfig> {
     let mut out = Vec::new();
     let d = Physics::default();

@@ -381,7 +381,7 @@ fn corrections(
                 dy += Vec4::from_slice(&blk.gy[p..p + 4]) * coef;
                 lever += Vec4::from_slice(&blk.rg[p..p + 4]) * coef;
             }
-            let virial = it.virial + lane_sum(lever) + wall_lever * li * blk.boundary[n].share;
+            let virial = it.virial + (lane_sum(lever) + wall_lever * li * blk.boundary[n].share);
             let mut delta = Vec2::new(lane_sum(dx), lane_sum(dy));
             // The wall's share of ∇C_i, through the particle's own λ (λ < 0: away).
             delta -= blk.boundary[n].push * li;
