@@ -27,10 +27,11 @@ pub(super) struct PairBlock {
     pub(super) gx: Vec<f32>,
     /// Per pair: (m/ρ₀) ∂W_ij/∂y, likewise.
     pub(super) gy: Vec<f32>,
-    /// Per pair: W_ij (poly6) from the last density pass; 0 for padding.
+    /// Per pair: W_ij (poly6) from the search, for s_corr, then from the last iteration's
+    /// density pass, for XSPH; 0 for padding.
     pub(super) w: Vec<f32>,
-    /// Per pair: (x_i − x_j)·(m/ρ₀)∇W_ij from the last density pass, the pair's lever in the
-    /// virial pressure; 0 for padding.
+    /// Per pair: (x_i − x_j)·(m/ρ₀)∇W_ij from the last density pass before a correction pass,
+    /// the pair's lever in the virial pressure; 0 for padding.
     pub(super) rg: Vec<f32>,
     /// Per particle: the walls' terms at the predicted position.
     pub(super) boundary: Vec<BoundaryTerms>,
@@ -142,9 +143,16 @@ impl PairBlock {
     }
 
     /// Caches the kernel terms of the chunk's `n`-th particle (slot `i`) with its neighbours at
-    /// `pos`, and returns its density sums.
+    /// `pos`, and returns its density sums. W is cached only when `W` and the lever only when
+    /// `LEVER`: between iterations nothing reads W, and after the last nothing reads the lever.
     #[inline]
-    pub(super) fn evaluate(&mut self, c: &Consts, n: usize, i: usize, pos: &[Vec2]) -> DensitySums {
+    pub(super) fn evaluate<const W: bool, const LEVER: bool>(
+        &mut self,
+        c: &Consts,
+        n: usize,
+        i: usize,
+        pos: &[Vec2],
+    ) -> DensitySums {
         let xi = pos[i];
         let mut sums = DensitySums::default();
         for p in self.pairs(n).step_by(4) {
@@ -153,8 +161,12 @@ impl PairBlock {
             let terms = PairTerms::new(c, i, js, dx, dy);
             terms.gx.write_to_slice(&mut self.gx[p..p + 4]);
             terms.gy.write_to_slice(&mut self.gy[p..p + 4]);
-            terms.w.write_to_slice(&mut self.w[p..p + 4]);
-            (dx * terms.gx + dy * terms.gy).write_to_slice(&mut self.rg[p..p + 4]);
+            if W {
+                terms.w.write_to_slice(&mut self.w[p..p + 4]);
+            }
+            if LEVER {
+                (dx * terms.gx + dy * terms.gy).write_to_slice(&mut self.rg[p..p + 4]);
+            }
             sums.add(&terms);
         }
         sums
@@ -338,20 +350,30 @@ pub(super) fn search(
         blk.gy.resize(pairs, 0.0);
         blk.w.resize(pairs, 0.0);
         blk.rg.resize(pairs, 0.0);
-        blk.evaluate(c, n, i, pos)
+        blk.evaluate::<true, true>(c, n, i, pos)
     })
 }
 
 /// Density, constraint and λ of every particle over the pairs found by [`search`], caching
-/// each pair's kernel terms for the correction pass, XSPH and vorticity.
+/// each pair's kernel terms for the next correction pass or, after the `last` iteration, for
+/// XSPH and vorticity.
 pub(super) fn lambdas(
     threads: Threads,
     params: &SphParams,
     c: &Consts,
     scratch: &mut PbfScratch,
     store: &mut ParticleStore,
+    last: bool,
 ) -> PbfReport {
-    density_pass(threads, params, c, &mut scratch.blocks, store, |blk, n, i, pos| blk.evaluate(c, n, i, pos))
+    if last {
+        density_pass(threads, params, c, &mut scratch.blocks, store, |blk, n, i, pos| {
+            blk.evaluate::<true, false>(c, n, i, pos)
+        })
+    } else {
+        density_pass(threads, params, c, &mut scratch.blocks, store, |blk, n, i, pos| {
+            blk.evaluate::<false, true>(c, n, i, pos)
+        })
+    }
 }
 
 /// Runs `pairs` (block, index in the block, slot, positions → the particle's sums) for every
