@@ -201,8 +201,8 @@ impl Preset {
                 p.chebyshev = d.chebyshev;
             }
             Self::Balanced => {
-                // Chebyshev's extrapolation holds the density as well as 14 plain iterations at
-                // half their cost. XSPH is PBF's only dissipation: at 0.1 the surge runs 4.5 %
+                // Chebyshev's extrapolation holds the density as well as 14 plain iterations for
+                // 60 % of their instructions. XSPH is PBF's only dissipation: at 0.1 the surge runs 4.5 %
                 // ahead of the experiment, at 0.3 within 1.5 % (`docs/measurements.md`).
                 p.solver = SolverKind::Pbf;
                 p.iterations = 7;
