@@ -369,17 +369,26 @@ fn corrections(
             let i = first + n;
             let li = lambda[i];
             let (mut dx, mut dy, mut lever) = (Vec4::ZERO, Vec4::ZERO, Vec4::ZERO);
-            for p in blk.pairs(n).step_by(4) {
-                let js = blk.slots(p);
-                let mut coef = Vec4::splat(li) + Vec4::new(lambda[js[0]], lambda[js[1]], lambda[js[2]], lambda[js[3]]);
+            let r = blk.pairs(n);
+            // Whole lane groups of each array, zipped, so no group needs a bounds check.
+            let groups = blk.list[r.clone()].chunks_exact(4).zip(blk.w[r.clone()].chunks_exact(4));
+            let groups = groups.zip(blk.gx[r.clone()].chunks_exact(4).zip(blk.gy[r.clone()].chunks_exact(4)));
+            for (((js, w), (gx, gy)), rg) in groups.zip(blk.rg[r].chunks_exact(4)) {
+                let lj = Vec4::new(
+                    lambda[js[0] as usize],
+                    lambda[js[1] as usize],
+                    lambda[js[2] as usize],
+                    lambda[js[3] as usize],
+                );
+                let mut coef = Vec4::splat(li) + lj;
                 if with_scorr {
-                    let ratio = Vec4::from_slice(&blk.w[p..p + 4]) * c.inv_wq;
+                    let ratio = Vec4::from_slice(w) * c.inv_wq;
                     let r4 = ratio * ratio;
                     coef -= r4 * r4 * c.scorr;
                 }
-                dx += Vec4::from_slice(&blk.gx[p..p + 4]) * coef;
-                dy += Vec4::from_slice(&blk.gy[p..p + 4]) * coef;
-                lever += Vec4::from_slice(&blk.rg[p..p + 4]) * coef;
+                dx += Vec4::from_slice(gx) * coef;
+                dy += Vec4::from_slice(gy) * coef;
+                lever += Vec4::from_slice(rg) * coef;
             }
             let virial = it.virial + (lane_sum(lever) + wall_lever * li * blk.boundary[n].share);
             let mut delta = Vec2::new(lane_sum(dx), lane_sum(dy));

@@ -10,18 +10,21 @@ use crate::sim::fluid::particles::{ParticleStore, permute};
 use crate::sim::fluid::threads::{CHUNK, Threads};
 use crate::sim::fluid::wcsph::SphParams;
 use crate::sim::walls::{BoundaryTerms, WallSet};
-use glam::{BVec4A, Vec2, Vec4};
+use glam::{Vec2, Vec4};
 use rayon::prelude::*;
 use std::ops::Range;
 
 /// One chunk's neighbour pairs. Every pass runs a chunk of [`CHUNK`] particles per task, so
 /// each chunk keeps its own arrays, and the search fills them in parallel with no gather after.
+/// The per-pair caches (`gx`, `gy`, `w`, `rg`) only grow: past this substep's pairs they hold
+/// stale terms, which nothing reads.
 #[derive(Clone, Debug, Default)]
 pub(super) struct PairBlock {
     /// Neighbour slots within h at the predicted positions, the particle itself left out and
     /// standing in as padding to a multiple of four, so every pass reads whole lanes.
     pub(super) list: Vec<u32>,
-    /// The chunk's n-th particle has the pairs `start[n]..start[n + 1]`.
+    /// The chunk's n-th particle has the real pairs from `start[n]` rounded up to a whole lane
+    /// group up to `start[n + 1]`, then padding to the next whole group.
     pub(super) start: Vec<u32>,
     /// Per pair: (m/ρ₀) ∂W_ij/∂x (spiky) from the last density pass; 0 for padding.
     pub(super) gx: Vec<f32>,
@@ -57,6 +60,15 @@ pub(super) struct Candidates {
     pub(super) y: Vec<f32>,
 }
 
+/// The lane factors of a group with 0-4 real pairs, in order.
+const REAL_LANES: [Vec4; 5] = [
+    Vec4::ZERO,
+    Vec4::new(1.0, 0.0, 0.0, 0.0),
+    Vec4::new(1.0, 1.0, 0.0, 0.0),
+    Vec4::new(1.0, 1.0, 1.0, 0.0),
+    Vec4::ONE,
+];
+
 /// For each 4-lane mask, its set lanes in order (then zeros): packs a lane group's hits with
 /// no branch on which lanes hit, which the search mispredicted once a group.
 pub(super) const PACK: [[u8; 4]; 16] = {
@@ -88,11 +100,10 @@ impl Candidates {
         self.x.clear();
         self.y.clear();
         for range in grid.neighbor_ranges(xi) {
-            for s in range {
-                self.slot.push(s as u32);
-                self.x.push(pos[s].x);
-                self.y.push(pos[s].y);
-            }
+            // Whole runs at once: a push per candidate and array cost a capacity check each.
+            self.slot.extend(range.clone().map(|s| s as u32));
+            self.x.extend(pos[range.clone()].iter().map(|p| p.x));
+            self.y.extend(pos[range].iter().map(|p| p.y));
         }
         self.real = self.slot.len();
         let lanes = self.real.next_multiple_of(4);
@@ -106,34 +117,36 @@ impl Candidates {
         let (px, py, h2) = (Vec4::splat(xi.x), Vec4::splat(xi.y), Vec4::splat(h2));
         // Where `i` itself sits, to leave it out (usize::MAX: not a candidate).
         let own = self.slot[..self.real].binary_search(&(i as u32)).unwrap_or(usize::MAX);
-        list.reserve(self.slot.len());
-        for g in (0..self.slot.len()).step_by(4) {
-            let dx = px - Vec4::from_slice(&self.x[g..g + 4]);
-            let dy = py - Vec4::from_slice(&self.y[g..g + 4]);
+        // Room for every candidate up front, cut back to the hits at the end: extending the
+        // list by each group's hits checked its capacity every time.
+        let mut len = list.len();
+        list.resize(len + self.slot.len(), 0);
+        let groups = self.x.chunks_exact(4).zip(self.y.chunks_exact(4)).zip(self.slot.chunks_exact(4));
+        for (g, ((x, y), s)) in groups.enumerate() {
+            let dx = px - Vec4::from_slice(x);
+            let dy = py - Vec4::from_slice(y);
             let mut inside = (dx * dx + dy * dy).cmplt(h2).bitmask() as usize;
-            if own & !3 == g {
+            if own >> 2 == g {
                 inside &= !(1 << (own & 3));
             }
-            let k = PACK[inside].map(|l| self.slot[g + l as usize]);
-            let len = list.len();
-            list.extend_from_slice(&k);
-            list.truncate(len + inside.count_ones() as usize);
+            // Spelled out: `array::map` here was not always inlined, and then cost a third of
+            // the scan.
+            let l = PACK[inside];
+            let k = [s[l[0] as usize], s[l[1] as usize], s[l[2] as usize], s[l[3] as usize]];
+            // The group's hits, then lanes past them that the next group overwrites (the list
+            // has room for every candidate, so whole groups always fit).
+            list[len..len + 4].copy_from_slice(&k);
+            len += inside.count_ones() as usize;
         }
+        list.truncate(len);
     }
 }
 
 impl PairBlock {
-    /// The pair range of the chunk's `n`-th particle.
+    /// The pair range of the chunk's `n`-th particle, padding included.
     #[inline]
     pub(super) fn pairs(&self, n: usize) -> Range<usize> {
-        self.start[n] as usize..self.start[n + 1] as usize
-    }
-
-    /// The four neighbour slots from pair `p` on.
-    #[inline]
-    pub(super) fn slots(&self, p: usize) -> [usize; 4] {
-        let l = &self.list[p..p + 4];
-        [l[0] as usize, l[1] as usize, l[2] as usize, l[3] as usize]
+        (self.start[n] as usize).next_multiple_of(4)..(self.start[n + 1] as usize).next_multiple_of(4)
     }
 
     /// The cached gradient of pair `p`.
@@ -155,17 +168,27 @@ impl PairBlock {
     ) -> DensitySums {
         let xi = pos[i];
         let mut sums = DensitySums::default();
-        for p in self.pairs(n).step_by(4) {
-            let js = self.slots(p);
+        let range = self.pairs(n);
+        // The particle's real pairs; the rest of its last group is padding.
+        let real = self.start[n + 1] as usize - range.start;
+        // Whole lane groups of each array, zipped, so no group needs a bounds check.
+        let groups = self.list[range.clone()].chunks_exact(4).zip(self.gx[range.clone()].chunks_exact_mut(4));
+        let groups = groups.zip(self.gy[range.clone()].chunks_exact_mut(4));
+        let groups = groups.zip(self.w[range.clone()].chunks_exact_mut(4).zip(self.rg[range].chunks_exact_mut(4)));
+        for (k, (((js, gx), gy), (w, rg))) in groups.enumerate() {
+            let js = [js[0] as usize, js[1] as usize, js[2] as usize, js[3] as usize];
             let (dx, dy) = offsets(xi, pos, js);
-            let terms = PairTerms::new(c, i, js, dx, dy);
-            terms.gx.write_to_slice(&mut self.gx[p..p + 4]);
-            terms.gy.write_to_slice(&mut self.gy[p..p + 4]);
+            // Padding is only ever the tail of the last group, so its count comes from `real`
+            // with no compare per lane.
+            let lanes = REAL_LANES[real.saturating_sub(4 * k).min(4)];
+            let terms = PairTerms::new(c, i, js, lanes, dx, dy);
+            terms.gx.write_to_slice(gx);
+            terms.gy.write_to_slice(gy);
             if W {
-                terms.w.write_to_slice(&mut self.w[p..p + 4]);
+                terms.w.write_to_slice(w);
             }
             if LEVER {
-                (dx * terms.gx + dy * terms.gy).write_to_slice(&mut self.rg[p..p + 4]);
+                (dx * terms.gx + dy * terms.gy).write_to_slice(rg);
             }
             sums.add(&terms);
         }
@@ -237,19 +260,23 @@ pub(super) struct PairTerms {
 
 impl PairTerms {
     /// The terms of particle `i` with the neighbours in slots `js` at offsets (`dx`, `dy`) =
-    /// x_i − x_j; lanes of `i` itself (padding) come out zero.
+    /// x_i − x_j, `lanes` 1 for real pairs and 0 for padding (`i` itself), whose terms come
+    /// out zero.
     #[inline]
-    pub(super) fn new(c: &Consts, i: usize, js: [usize; 4], dx: Vec4, dy: Vec4) -> Self {
+    pub(super) fn new(c: &Consts, i: usize, js: [usize; 4], lanes: Vec4, dx: Vec4, dy: Vec4) -> Self {
         let k = &c.kernels;
-        let valid = BVec4A::new(js[0] != i, js[1] != i, js[2] != i, js[3] != i);
         let r2 = dx * dx + dy * dy;
         let len = r2.sqrt();
         let d = (Vec4::splat(k.h2) - r2).max(Vec4::ZERO);
-        let w = Vec4::select(valid, Vec4::splat(k.poly6_factor()) * d * d * d, Vec4::ZERO);
+        // Padding sits at r = 0, where W is largest: the lane factor zeroes it (exactly; W is
+        // finite and ×1 leaves the real lanes as they are).
+        let w = Vec4::splat(k.poly6_factor()) * d * d * d * lanes;
+        // Padding is also within the coincident distance, so its gradient is zero already.
         let near = len.cmple(Vec4::splat(COINCIDENT_FRACTION * k.h));
         let e = (Vec4::splat(k.h) - len).max(Vec4::ZERO);
-        let f = Vec4::select(near | !valid, Vec4::ZERO, Vec4::splat(c.grad_factor) * e * e / len);
+        let f = Vec4::select(near, Vec4::ZERO, Vec4::splat(c.grad_factor) * e * e / len);
         let (mut gx, mut gy) = (dx * f, dy * f);
+        let valid = lanes.cmpgt(Vec4::ZERO);
         if (near & valid).any() {
             // Coincident particles have no direction: push them apart along the spiky
             // gradient's finite limit, oppositely for the two, as WCSPH does.
@@ -327,10 +354,6 @@ pub(super) fn search(
     blocks.resize_with(store.len().div_ceil(CHUNK), PairBlock::default);
     for b in blocks.iter_mut() {
         b.list.clear();
-        b.gx.clear();
-        b.gy.clear();
-        b.w.clear();
-        b.rg.clear();
         b.start.clear();
         b.start.push(0);
         b.boundary.clear();
@@ -343,13 +366,18 @@ pub(super) fn search(
         blk.candidates.scan(xi, i, c.kernels.h2, &mut blk.list);
         // The kernel terms in a second, dense sweep: in the search a third of the lanes would
         // be outside h, and each pair three pushes.
-        let pairs = blk.list.len().next_multiple_of(4);
+        let real = blk.list.len();
+        let pairs = real.next_multiple_of(4);
         blk.list.resize(pairs, i as u32);
-        blk.start.push(pairs as u32);
-        blk.gx.resize(pairs, 0.0);
-        blk.gy.resize(pairs, 0.0);
-        blk.w.resize(pairs, 0.0);
-        blk.rg.resize(pairs, 0.0);
+        blk.start.push(real as u32);
+        // The pair caches only ever grow: every pass writes a pair's terms before any reads
+        // them, so what lies past this substep's pairs is never read, and zeroing it anew
+        // each substep was 1.5 % of a run.
+        if blk.gx.len() < pairs {
+            for v in [&mut blk.gx, &mut blk.gy, &mut blk.w, &mut blk.rg] {
+                v.resize(pairs, 0.0);
+            }
+        }
         blk.evaluate::<true, true>(c, n, i, pos)
     })
 }
