@@ -304,7 +304,8 @@ fn solve_once(
     let mut omega = Chebyshev::new(pbf.chebyshev);
     for iteration in 0..pbf.iterations {
         corrections(threads, pbf, c, scratch, store, iteration == 0, omega.next(iteration), dt);
-        report = lambdas(threads, params, c, scratch, store, iteration + 1 == pbf.iterations);
+        let last = iteration + 1 == pbf.iterations;
+        report = lambdas(threads, params, c, scratch, store, last, pbf.vorticity > 0.0);
     }
     // The pressure is the virial of the forces the corrections were, F_ij = m c_ij ∇W_ij V / Δt²
     // (V = m/ρ₀): p_i = (n_i / 2d) Σ_j (x_i − x_j)·F_ij with n_i = ρ_i/m and d = 2. At rest those

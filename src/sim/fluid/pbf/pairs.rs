@@ -158,8 +158,10 @@ impl PairBlock {
     /// Caches the kernel terms of the chunk's `n`-th particle (slot `i`) with its neighbours at
     /// `pos`, and returns its density sums. W is cached only when `W` and the lever only when
     /// `LEVER`: between iterations nothing reads W, and after the last nothing reads the lever.
+    /// Without `GRAD` only W and the density are computed (no square root or division): after
+    /// the last iteration only vorticity reads the gradients, and the λ nothing reads.
     #[inline]
-    pub(super) fn evaluate<const W: bool, const LEVER: bool>(
+    pub(super) fn evaluate<const W: bool, const LEVER: bool, const GRAD: bool>(
         &mut self,
         c: &Consts,
         n: usize,
@@ -181,6 +183,12 @@ impl PairBlock {
             // Padding is only ever the tail of the last group, so its count comes from `real`
             // with no compare per lane.
             let lanes = REAL_LANES[real.saturating_sub(4 * k).min(4)];
+            if !GRAD {
+                let w_ij = PairTerms::poly6(c, dx * dx + dy * dy, lanes);
+                w_ij.write_to_slice(w);
+                sums.w += w_ij;
+                continue;
+            }
             let terms = PairTerms::new(c, i, js, lanes, dx, dy);
             terms.gx.write_to_slice(gx);
             terms.gy.write_to_slice(gy);
@@ -267,10 +275,7 @@ impl PairTerms {
         let k = &c.kernels;
         let r2 = dx * dx + dy * dy;
         let len = r2.sqrt();
-        let d = (Vec4::splat(k.h2) - r2).max(Vec4::ZERO);
-        // Padding sits at r = 0, where W is largest: the lane factor zeroes it (exactly; W is
-        // finite and ×1 leaves the real lanes as they are).
-        let w = Vec4::splat(k.poly6_factor()) * d * d * d * lanes;
+        let w = Self::poly6(c, r2, lanes);
         // Padding is also within the coincident distance, so its gradient is zero already.
         let near = len.cmple(Vec4::splat(COINCIDENT_FRACTION * k.h));
         let e = (Vec4::splat(k.h) - len).max(Vec4::ZERO);
@@ -288,6 +293,15 @@ impl PairTerms {
             }
         }
         Self { gx, gy, w }
+    }
+
+    /// W (poly6) at squared distances `r2`, times `lanes`. Padding sits at r = 0, where W is
+    /// largest: its lane factor 0 zeroes it (exactly; W is finite, and ×1 leaves the real
+    /// lanes as they are).
+    #[inline]
+    pub(super) fn poly6(c: &Consts, r2: Vec4, lanes: Vec4) -> Vec4 {
+        let d = (Vec4::splat(c.kernels.h2) - r2).max(Vec4::ZERO);
+        Vec4::splat(c.kernels.poly6_factor()) * d * d * d * lanes
     }
 }
 
@@ -378,13 +392,13 @@ pub(super) fn search(
                 v.resize(pairs, 0.0);
             }
         }
-        blk.evaluate::<true, true>(c, n, i, pos)
+        blk.evaluate::<true, true, true>(c, n, i, pos)
     })
 }
 
 /// Density, constraint and λ of every particle over the pairs found by [`search`], caching
 /// each pair's kernel terms for the next correction pass or, after the `last` iteration, for
-/// XSPH and vorticity.
+/// XSPH and (with `gradients`) vorticity.
 pub(super) fn lambdas(
     threads: Threads,
     params: &SphParams,
@@ -392,15 +406,19 @@ pub(super) fn lambdas(
     scratch: &mut PbfScratch,
     store: &mut ParticleStore,
     last: bool,
+    gradients: bool,
 ) -> PbfReport {
-    if last {
-        density_pass(threads, params, c, &mut scratch.blocks, store, |blk, n, i, pos| {
-            blk.evaluate::<true, false>(c, n, i, pos)
-        })
-    } else {
-        density_pass(threads, params, c, &mut scratch.blocks, store, |blk, n, i, pos| {
-            blk.evaluate::<false, true>(c, n, i, pos)
-        })
+    let blocks = &mut scratch.blocks;
+    match (last, gradients) {
+        (false, _) => density_pass(threads, params, c, blocks, store, |blk, n, i, pos| {
+            blk.evaluate::<false, true, true>(c, n, i, pos)
+        }),
+        (true, true) => density_pass(threads, params, c, blocks, store, |blk, n, i, pos| {
+            blk.evaluate::<true, false, true>(c, n, i, pos)
+        }),
+        (true, false) => density_pass(threads, params, c, blocks, store, |blk, n, i, pos| {
+            blk.evaluate::<true, false, false>(c, n, i, pos)
+        }),
     }
 }
 
