@@ -36,7 +36,7 @@ use super::threads::{CHUNK, Threads, for_chunks2};
 use super::wcsph::SphParams;
 use crate::sim::walls::WallSet;
 use glam::{Vec2, Vec4};
-use pairs::{Iterate, lambdas, lane_sum, search};
+use pairs::{Iterate, lambdas, lane_sums, search};
 
 /// The PBF settings of a substep.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -391,8 +391,9 @@ fn corrections(
                 dy += Vec4::from_slice(gy) * coef;
                 lever += Vec4::from_slice(rg) * coef;
             }
-            let virial = it.virial + (lane_sum(lever) + wall_lever * li * blk.boundary[n].share);
-            let mut delta = Vec2::new(lane_sum(dx), lane_sum(dy));
+            let [dx, dy, lever, _] = lane_sums([dx, dy, lever, Vec4::ZERO]).to_array();
+            let virial = it.virial + (lever + wall_lever * li * blk.boundary[n].share);
+            let mut delta = Vec2::new(dx, dy);
             // The wall's share of ∇C_i, through the particle's own λ (λ < 0: away).
             delta -= blk.boundary[n].push * li;
             let d = if delta.is_finite() { delta.clamp_length_max(cap) } else { Vec2::ZERO };

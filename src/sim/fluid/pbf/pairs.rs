@@ -10,7 +10,7 @@ use crate::sim::fluid::particles::{ParticleStore, permute};
 use crate::sim::fluid::threads::{CHUNK, Threads};
 use crate::sim::fluid::wcsph::SphParams;
 use crate::sim::walls::{BoundaryTerms, WallSet};
-use glam::{Vec2, Vec4};
+use glam::{Mat4, Vec2, Vec4};
 use rayon::prelude::*;
 use std::ops::Range;
 
@@ -60,14 +60,10 @@ pub(super) struct Candidates {
     pub(super) y: Vec<f32>,
 }
 
-/// The lane factors of a group with 0-4 real pairs, in order.
-const REAL_LANES: [Vec4; 5] = [
-    Vec4::ZERO,
-    Vec4::new(1.0, 0.0, 0.0, 0.0),
-    Vec4::new(1.0, 1.0, 0.0, 0.0),
-    Vec4::new(1.0, 1.0, 1.0, 0.0),
-    Vec4::ONE,
-];
+/// The lane factors of a particle's last group when it has `k` real pairs, by k mod 4 (0: the
+/// last group is full).
+const REAL_LANES: [Vec4; 4] =
+    [Vec4::ONE, Vec4::new(1.0, 0.0, 0.0, 0.0), Vec4::new(1.0, 1.0, 0.0, 0.0), Vec4::new(1.0, 1.0, 1.0, 0.0)];
 
 /// For each 4-lane mask, its set lanes in order (then zeros): packs a lane group's hits with
 /// no branch on which lanes hit, which the search mispredicted once a group.
@@ -146,7 +142,9 @@ impl PairBlock {
     /// The pair range of the chunk's `n`-th particle, padding included.
     #[inline]
     pub(super) fn pairs(&self, n: usize) -> Range<usize> {
-        (self.start[n] as usize).next_multiple_of(4)..(self.start[n + 1] as usize).next_multiple_of(4)
+        // Rounded up to whole groups by bits: `next_multiple_of` cost a branch and a remainder.
+        let group = |x: u32| ((x + 3) & !3) as usize;
+        group(self.start[n])..group(self.start[n + 1])
     }
 
     /// The cached gradient of pair `p`.
@@ -171,8 +169,9 @@ impl PairBlock {
         let xi = pos[i];
         let mut sums = DensitySums::default();
         let range = self.pairs(n);
-        // The particle's real pairs; the rest of its last group is padding.
+        // Groups before `full` are all real pairs; the last one may end in padding.
         let real = self.start[n + 1] as usize - range.start;
+        let (full, tail) = (real / 4, REAL_LANES[real % 4]);
         // Whole lane groups of each array, zipped, so no group needs a bounds check.
         let groups = self.list[range.clone()].chunks_exact(4).zip(self.gx[range.clone()].chunks_exact_mut(4));
         let groups = groups.zip(self.gy[range.clone()].chunks_exact_mut(4));
@@ -182,7 +181,7 @@ impl PairBlock {
             let (dx, dy) = offsets(xi, pos, js);
             // Padding is only ever the tail of the last group, so its count comes from `real`
             // with no compare per lane.
-            let lanes = REAL_LANES[real.saturating_sub(4 * k).min(4)];
+            let lanes = if k < full { Vec4::ONE } else { tail };
             if !GRAD {
                 let w_ij = PairTerms::poly6(c, dx * dx + dy * dy, lanes);
                 w_ij.write_to_slice(w);
@@ -330,19 +329,23 @@ impl DensitySums {
     pub(super) fn constraint(&self, params: &SphParams, c: &Consts, b: &BoundaryTerms) -> (f32, f32, f32) {
         let rho0 = params.rest_density;
         // The share grows toward a wall; `push` is its negative gradient.
-        let rho = params.mass * (lane_sum(self.w) + c.self_w) + rho0 * b.share;
-        let own = Vec2::new(lane_sum(self.own_x), lane_sum(self.own_y)) - b.push;
+        let [w, own_x, own_y, grad2] = lane_sums([self.w, self.own_x, self.own_y, self.grad2]).to_array();
+        let rho = params.mass * (w + c.self_w) + rho0 * b.share;
+        let own = Vec2::new(own_x, own_y) - b.push;
         let err = (rho / rho0 - 1.0).max(0.0);
-        (rho, -err / (lane_sum(self.grad2) + own.length_squared() + c.epsilon), err)
+        (rho, -err / (grad2 + own.length_squared() + c.epsilon), err)
     }
 }
 
-/// The four lanes' sum in a fixed order. glam's `element_sum` adds them in the order of the
-/// target's registers (SSE natively, scalar in the browser), so it rounds differently across
-/// targets; this keeps the browser build bit-identical to the native one.
+/// Each vector's lane sum, (x + y) + (z + w), lane k holding the k-th's. glam's `element_sum`
+/// adds lanes in the order of the target's registers (SSE natively, scalar in the browser), so
+/// it rounds differently across targets; this fixed order keeps the browser build
+/// bit-identical to the native one. Four at once: a 4×4 transpose (eight shuffles) and three
+/// adds, where four single sums took twelve shuffles and twelve adds.
 #[inline]
-pub(super) fn lane_sum(v: Vec4) -> f32 {
-    (v.x + v.y) + (v.z + v.w)
+pub(super) fn lane_sums(v: [Vec4; 4]) -> Vec4 {
+    let t = Mat4::from_cols(v[0], v[1], v[2], v[3]).transpose();
+    (t.x_axis + t.y_axis) + (t.z_axis + t.w_axis)
 }
 
 /// x_i − x_j for the four slots `js`, as x and y lanes.
