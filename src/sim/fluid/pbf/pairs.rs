@@ -23,8 +23,9 @@ pub(super) struct PairBlock {
     /// Neighbour slots within h at the predicted positions, the particle itself left out and
     /// standing in as padding to a multiple of four, so every pass reads whole lanes.
     pub(super) list: Vec<u32>,
-    /// The chunk's n-th particle has the real pairs from `start[n]` rounded up to a whole lane
-    /// group up to `start[n + 1]`, then padding to the next whole group.
+    /// Where the chunk's n-th particle's real pairs end is `start[n + 1]`; they begin at
+    /// `start[n]` rounded up to a whole group of four, and padding fills out their last group
+    /// ([`PairBlock::pairs`]).
     pub(super) start: Vec<u32>,
     /// Per pair: (m/ρ₀) ∂W_ij/∂x (spiky) from the last density pass; 0 for padding.
     pub(super) gx: Vec<f32>,
