@@ -27,7 +27,8 @@ pub(super) struct PairBlock {
     /// `start[n]` rounded up to a whole group of four, and padding fills out their last group
     /// ([`PairBlock::pairs`]).
     pub(super) start: Vec<u32>,
-    /// Per pair: (m/ρ₀) ∂W_ij/∂x (spiky) from the last density pass; 0 for padding.
+    /// Per pair: (m/ρ₀) ∂W_ij/∂x (spiky) from the last density pass that computed gradients
+    /// (after the last iteration, only vorticity needs them); 0 for padding.
     pub(super) gx: Vec<f32>,
     /// Per pair: (m/ρ₀) ∂W_ij/∂y, likewise.
     pub(super) gy: Vec<f32>,
@@ -185,7 +186,9 @@ impl PairBlock {
             let lanes = if k < full { Vec4::ONE } else { tail };
             if !GRAD {
                 let w_ij = PairTerms::poly6(c, dx * dx + dy * dy, lanes);
-                w_ij.write_to_slice(w);
+                if W {
+                    w_ij.write_to_slice(w);
+                }
                 sums.w += w_ij;
                 continue;
             }
