@@ -39,6 +39,8 @@ pub struct TradeConfig {
     pub xsph: f32,
     /// PBF Chebyshev ρ (1; 0 = plain Jacobi); unused by WCSPH.
     pub chebyshev: f32,
+    /// PBF CFL number (h a particle may cross per substep); unused by WCSPH.
+    pub cfl: f32,
 }
 
 impl TradeConfig {
@@ -47,12 +49,13 @@ impl TradeConfig {
         match self.solver {
             SolverKind::Wcsph => format!("wcsph n={} k={:.1e}", self.particles, self.k_gas),
             SolverKind::Pbf => format!(
-                "pbf n={} it={} dt=1/{:.0} xsph={} cheb={}",
+                "pbf n={} it={} dt=1/{:.0} xsph={} cheb={} cfl={}",
                 self.particles,
                 self.iterations,
                 1.0 / self.max_dt,
                 self.xsph,
-                self.chebyshev
+                self.chebyshev,
+                self.cfl
             ),
         }
     }
@@ -62,8 +65,8 @@ impl TradeConfig {
         let mut scene = builtin("dam-break").map_err(|e| e.to_string())?;
         scene.set_particle_count(self.particles).map_err(|e| e.to_string())?;
         let p = &mut scene.physics;
-        (p.solver, p.k_gas, p.iterations, p.max_dt, p.xsph, p.chebyshev) =
-            (self.solver, self.k_gas, self.iterations, self.max_dt, self.xsph, self.chebyshev);
+        (p.solver, p.k_gas, p.iterations, p.max_dt, p.xsph, p.chebyshev, p.cfl) =
+            (self.solver, self.k_gas, self.iterations, self.max_dt, self.xsph, self.chebyshev, self.cfl);
         scene.validate().map_err(|e| e.to_string())?;
         Ok(scene)
     }
@@ -107,6 +110,8 @@ impl TradeRow {
 /// iterations, PBF's surge runs ahead of Martin & Moyce at the default c = 0.1, where WCSPH's
 /// viscosity slows it as the experiment's floor did; 0.3 is the `balanced` preset's. Chebyshev's
 /// rows start at 4 iterations: its first three are plain, so fewer would repeat plain rows.
+/// They take `balanced`'s ρ and CFL number, so one of them is `balanced` itself; the plain rows
+/// keep the default CFL number.
 pub fn default_configs(particles: &[usize]) -> Vec<TradeConfig> {
     let mut out = Vec::new();
     let d = Physics::default();
@@ -123,10 +128,13 @@ pub fn default_configs(particles: &[usize]) -> Vec<TradeConfig> {
                 max_dt,
                 xsph,
                 chebyshev,
+                cfl: d.cfl,
             });
         }
-        for (iterations, chebyshev) in [(2, 0.0), (4, 0.0), (10, 0.0), (4, balanced.chebyshev), (7, balanced.chebyshev)]
-        {
+        let (rho, cfl) = (balanced.chebyshev, balanced.cfl);
+        let families =
+            [(2, 0.0, d.cfl), (4, 0.0, d.cfl), (10, 0.0, d.cfl), (4, rho, cfl), (balanced.iterations, rho, cfl)];
+        for (iterations, chebyshev, cfl) in families {
             for max_dt in [1.0 / 60.0, 1.0 / 120.0, 1.0 / 240.0] {
                 for xsph in [d.xsph, balanced.xsph] {
                     let k_gas = 5.7e5;
@@ -138,6 +146,7 @@ pub fn default_configs(particles: &[usize]) -> Vec<TradeConfig> {
                         max_dt,
                         xsph,
                         chebyshev,
+                        cfl,
                     });
                 }
             }
@@ -226,7 +235,7 @@ pub fn write_csv(rows: &[TradeRow], path: &Path) -> std::io::Result<()> {
     let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
     writeln!(
         out,
-        "solver,particles,k_gas,iterations,max_dt,xsph,chebyshev,wall_seconds,substeps,front_error_t1.2,front_error_t2.0,\
+        "solver,particles,k_gas,iterations,max_dt,xsph,chebyshev,cfl,wall_seconds,substeps,front_error_t1.2,front_error_t2.0,\
          front_error_t2.5,front_error_t3.0,max_front_error,rightmost_error_t1.2,rightmost_error_t2.0,\
          rightmost_error_t2.5,rightmost_error_t3.0,mean_density_error,max_density_error,escaped,pareto"
     )?;
@@ -236,13 +245,14 @@ pub fn write_csv(rows: &[TradeRow], path: &Path) -> std::io::Result<()> {
         let (e, m) = (r.front_errors, r.rightmost_errors);
         writeln!(
             out,
-            "{solver},{},{},{},{},{},{},{:.4},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.5},{:.4},{},{}",
+            "{solver},{},{},{},{},{},{},{},{:.4},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.5},{:.4},{},{}",
             c.particles,
             c.k_gas,
             c.iterations,
             c.max_dt,
             c.xsph,
             c.chebyshev,
+            c.cfl,
             r.wall_seconds,
             r.substeps,
             e[0],
@@ -310,14 +320,15 @@ mod tests {
     fn balanced(particles: usize) -> TradeRow {
         let mut s = Physics::default();
         Preset::Balanced.apply(&mut s);
-        let (k_gas, iterations, max_dt, xsph, chebyshev) = (s.k_gas, s.iterations, s.max_dt, s.xsph, s.chebyshev);
-        run(&TradeConfig { solver: s.solver, particles, k_gas, iterations, max_dt, xsph, chebyshev }).unwrap()
+        let (k_gas, iterations, max_dt, xsph, chebyshev, cfl) =
+            (s.k_gas, s.iterations, s.max_dt, s.xsph, s.chebyshev, s.cfl);
+        run(&TradeConfig { solver: s.solver, particles, k_gas, iterations, max_dt, xsph, chebyshev, cfl }).unwrap()
     }
 
     #[test]
     fn the_balanced_preset_holds_the_8k_dam_break_to_the_target() {
         // The robust front within 3 % of Martin & Moyce at every scored T (measured: within
-        // 1.4 %), mean density error at most 2 % (measured 1.62 %), nothing lost.
+        // 0.7 %), mean density error at most 2 % (measured 1.72 %), nothing lost.
         let r = balanced(8000);
         assert!(r.front_error() <= 0.03, "fronts {:?}", r.front_errors);
         assert!(r.mean_density_error <= 0.02, "mean density error {}", r.mean_density_error);
@@ -336,8 +347,16 @@ mod tests {
     #[test]
     fn a_small_run_scores_every_time_and_stays_clean() {
         let (k_gas, max_dt, xsph) = (5.7e5, 1.0 / 120.0, 0.1);
-        let config =
-            TradeConfig { solver: SolverKind::Pbf, particles: 300, k_gas, iterations: 2, max_dt, xsph, chebyshev: 0.0 };
+        let config = TradeConfig {
+            solver: SolverKind::Pbf,
+            particles: 300,
+            k_gas,
+            iterations: 2,
+            max_dt,
+            xsph,
+            chebyshev: 0.0,
+            cfl: 1.0,
+        };
         let r = run(&config).unwrap();
         assert!(r.front_errors.iter().all(|e| e.is_finite() && e.abs() < 1.0), "{:?}", r.front_errors);
         assert!(r.mean_density_error.is_finite() && r.escaped == 0 && r.substeps > 0);

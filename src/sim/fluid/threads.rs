@@ -36,12 +36,47 @@ impl Threads {
     }
 }
 
+/// Runs `f` compiled with AVX's three-operand encodings where the CPU has them, else as built.
+/// They are the same IEEE operations, so the results are the same bits on either path; what goes
+/// is the register copies SSE's two-operand forms need, a tenth of the passes' instructions.
+/// Checked at run time rather than built for, so the binary still runs on a CPU without AVX.
+/// Only code inlined into `f` is built for AVX: closures passed in are `#[inline(always)]`
+/// ([`vex!`] writes one).
+#[inline(always)]
+pub fn run_vex<R>(f: impl FnOnce() -> R) -> R {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: the CPU has AVX, checked just above.
+        return unsafe { with_avx(f) };
+    }
+    f()
+}
+
+/// `f()` with AVX enabled, so what inlines into it is built for AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn with_avx<R>(f: impl FnOnce() -> R) -> R {
+    f()
+}
+
+/// Evaluates an expression through [`run_vex`], in an `#[inline(always)]` closure so the
+/// expression is built into the AVX path rather than called from it.
+macro_rules! vex {
+    ($body:expr) => {
+        $crate::sim::fluid::threads::run_vex(
+            #[inline(always)]
+            || $body,
+        )
+    };
+}
+pub(crate) use vex;
+
 /// Runs `f(first_slot, chunk)` over chunks of `a` and returns the results in chunk order, so
 /// anything summed from them is summed in the same order on any number of threads.
 pub fn map_chunks<A: Send, R: Send>(threads: Threads, a: &mut [A], f: impl Fn(usize, &mut [A]) -> R + Sync) -> Vec<R> {
     match threads {
-        Threads::Single => a.chunks_mut(CHUNK).enumerate().map(|(c, a)| f(c * CHUNK, a)).collect(),
-        Threads::Rayon => a.par_chunks_mut(CHUNK).enumerate().map(|(c, a)| f(c * CHUNK, a)).collect(),
+        Threads::Single => a.chunks_mut(CHUNK).enumerate().map(|(c, a)| vex!(f(c * CHUNK, a))).collect(),
+        Threads::Rayon => a.par_chunks_mut(CHUNK).enumerate().map(|(c, a)| vex!(f(c * CHUNK, a))).collect(),
     }
 }
 
@@ -55,14 +90,17 @@ pub fn map_chunks2<A: Send, B: Send, R: Send>(
 ) -> Vec<R> {
     debug_assert_eq!(a.len(), b.len());
     match threads {
-        Threads::Single => {
-            a.chunks_mut(CHUNK).zip(b.chunks_mut(CHUNK)).enumerate().map(|(c, (a, b))| f(c * CHUNK, a, b)).collect()
-        }
+        Threads::Single => a
+            .chunks_mut(CHUNK)
+            .zip(b.chunks_mut(CHUNK))
+            .enumerate()
+            .map(|(c, (a, b))| vex!(f(c * CHUNK, a, b)))
+            .collect(),
         Threads::Rayon => a
             .par_chunks_mut(CHUNK)
             .zip(b.par_chunks_mut(CHUNK))
             .enumerate()
-            .map(|(c, (a, b))| f(c * CHUNK, a, b))
+            .map(|(c, (a, b))| vex!(f(c * CHUNK, a, b)))
             .collect(),
     }
 }

@@ -34,7 +34,7 @@
 use super::grid::SpatialHash;
 use super::kernels::{COINCIDENT_FRACTION, DensityCore, Kernels};
 use super::particles::ParticleStore;
-use super::threads::{CHUNK, Threads, for_chunks2, map_chunks};
+use super::threads::{CHUNK, Threads, for_chunks2, map_chunks, vex};
 use crate::sim::walls::WallSet;
 use glam::Vec2;
 use rayon::prelude::*;
@@ -193,6 +193,7 @@ pub struct DensityOut<'a> {
 /// `start..start + out.density.len()`. With `walls`, the walls lend the density of the kernel
 /// share they hide (fluid at rest behind them), so particles near a wall are not under-dense
 /// and do not pile up against it.
+#[inline(always)]
 pub fn density_chunk(
     params: &SphParams,
     kernels: &Kernels,
@@ -253,6 +254,7 @@ pub struct ForceInputs<'a> {
 /// `VISCOUS` and `TENSION` switch the viscosity and surface-tension terms at compile time, so a
 /// force whose coefficient is zero costs nothing per pair.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 pub fn force_chunk<const VISCOUS: bool, const TENSION: bool>(
     params: &SphParams,
     kernels: &Kernels,
@@ -368,7 +370,7 @@ pub fn compute_density(
     let ParticleStore { pos, density, pressure, inv_density, pressure_term, .. } = store;
     let run = |c: usize, ((density, pressure), (inv_density, pressure_term))| {
         let out = DensityOut { density, pressure, inv_density, pressure_term };
-        density_chunk(params, &kernels, hash, walls, pos, c * CHUNK, out);
+        vex!(density_chunk(params, &kernels, hash, walls, pos, c * CHUNK, out));
     };
     match threads {
         Threads::Single => density
@@ -400,19 +402,35 @@ pub fn compute_forces(
     let view = ForceInputs { pos, vel, density, inv_density, pressure_term };
     let viscous = params.viscosity > 0.0;
     let tension = params.surface_tension > 0.0;
-    type Chunk =
-        fn(&SphParams, &Kernels, &SpatialHash, Option<&WallSet>, ForceInputs, usize, &mut [Vec2]) -> ForceReport;
-    let mut run = |f: Chunk| {
-        map_chunks(threads, &mut acc[..], |start, a| f(params, &kernels, hash, walls, view, start, a))
-            .into_iter()
-            .fold(ForceReport::default(), ForceReport::add)
-    };
+    let (k, acc) = (&kernels, &mut acc[..]);
     match (viscous, tension) {
-        (false, false) => run(force_chunk::<false, false>),
-        (true, false) => run(force_chunk::<true, false>),
-        (false, true) => run(force_chunk::<false, true>),
-        (true, true) => run(force_chunk::<true, true>),
+        (false, false) => forces::<false, false>(threads, params, k, hash, walls, view, acc),
+        (true, false) => forces::<true, false>(threads, params, k, hash, walls, view, acc),
+        (false, true) => forces::<false, true>(threads, params, k, hash, walls, view, acc),
+        (true, true) => forces::<true, true>(threads, params, k, hash, walls, view, acc),
     }
+}
+
+/// [`force_chunk`] over every chunk, its moments summed in chunk order. Generic rather than a
+/// function pointer, so each chunk's loop inlines into the AVX path of [`map_chunks`].
+#[allow(clippy::too_many_arguments)]
+fn forces<const VISCOUS: bool, const TENSION: bool>(
+    threads: Threads,
+    params: &SphParams,
+    kernels: &Kernels,
+    hash: &SpatialHash,
+    walls: Option<&WallSet>,
+    view: ForceInputs,
+    acc: &mut [Vec2],
+) -> ForceReport {
+    map_chunks(
+        threads,
+        acc,
+        #[inline(always)]
+        |start, a| force_chunk::<VISCOUS, TENSION>(params, kernels, hash, walls, view, start, a),
+    )
+    .into_iter()
+    .fold(ForceReport::default(), ForceReport::add)
 }
 
 /// Symplectic Euler: v += Δt a, then x += Δt v; the old position is kept for collision.

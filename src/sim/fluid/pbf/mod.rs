@@ -364,49 +364,55 @@ fn corrections(
     let wall_lever = -4.0 * c.moment;
     let PbfScratch { blocks, iterates, .. } = scratch;
     let blocks = &blocks[..];
-    for_chunks2(threads, &mut pos[..], &mut iterates[..], |first, out, iterates| {
-        let blk = &blocks[first / CHUNK];
-        for (n, (x, it)) in out.iter_mut().zip(iterates.iter_mut()).enumerate() {
-            let i = first + n;
-            let li = lambda[i];
-            let (mut dx, mut dy, mut lever) = (Vec4::ZERO, Vec4::ZERO, Vec4::ZERO);
-            let r = blk.pairs(n);
-            // Whole lane groups of each array, zipped, so no group needs a bounds check.
-            let groups = blk.list[r.clone()].chunks_exact(4).zip(blk.w[r.clone()].chunks_exact(4));
-            let groups = groups.zip(blk.gx[r.clone()].chunks_exact(4).zip(blk.gy[r.clone()].chunks_exact(4)));
-            for (((js, w), (gx, gy)), rg) in groups.zip(blk.rg[r].chunks_exact(4)) {
-                let lj = Vec4::new(
-                    lambda[js[0] as usize],
-                    lambda[js[1] as usize],
-                    lambda[js[2] as usize],
-                    lambda[js[3] as usize],
-                );
-                let mut coef = Vec4::splat(li) + lj;
-                if with_scorr {
-                    let ratio = Vec4::from_slice(w) * c.inv_wq;
-                    let r4 = ratio * ratio;
-                    coef -= r4 * r4 * c.scorr;
+    for_chunks2(
+        threads,
+        &mut pos[..],
+        &mut iterates[..],
+        #[inline(always)]
+        |first, out, iterates| {
+            let blk = &blocks[first / CHUNK];
+            for (n, (x, it)) in out.iter_mut().zip(iterates.iter_mut()).enumerate() {
+                let i = first + n;
+                let li = lambda[i];
+                let (mut dx, mut dy, mut lever) = (Vec4::ZERO, Vec4::ZERO, Vec4::ZERO);
+                let r = blk.pairs(n);
+                // Whole lane groups of each array, zipped, so no group needs a bounds check.
+                let groups = blk.list[r.clone()].chunks_exact(4).zip(blk.w[r.clone()].chunks_exact(4));
+                let groups = groups.zip(blk.gx[r.clone()].chunks_exact(4).zip(blk.gy[r.clone()].chunks_exact(4)));
+                for (((js, w), (gx, gy)), rg) in groups.zip(blk.rg[r].chunks_exact(4)) {
+                    let lj = Vec4::new(
+                        lambda[js[0] as usize],
+                        lambda[js[1] as usize],
+                        lambda[js[2] as usize],
+                        lambda[js[3] as usize],
+                    );
+                    let mut coef = Vec4::splat(li) + lj;
+                    if with_scorr {
+                        let ratio = Vec4::from_slice(w) * c.inv_wq;
+                        let r4 = ratio * ratio;
+                        coef -= r4 * r4 * c.scorr;
+                    }
+                    dx += Vec4::from_slice(gx) * coef;
+                    dy += Vec4::from_slice(gy) * coef;
+                    lever += Vec4::from_slice(rg) * coef;
                 }
-                dx += Vec4::from_slice(gx) * coef;
-                dy += Vec4::from_slice(gy) * coef;
-                lever += Vec4::from_slice(rg) * coef;
+                let [dx, dy, lever, _] = lane_sums([dx, dy, lever, Vec4::ZERO]).to_array();
+                let virial = it.virial + (lever + wall_lever * li * blk.boundary[n].share);
+                let mut delta = Vec2::new(dx, dy);
+                // The wall's share of ∇C_i, through the particle's own λ (λ < 0: away).
+                delta -= blk.boundary[n].push * li;
+                let d = if delta.is_finite() { delta.clamp_length_max(cap) } else { Vec2::ZERO };
+                let (mut next, mut next_virial) = (*x + d, virial);
+                if omega != 1.0 {
+                    next = it.last_x + (next - it.last_x) * omega;
+                    next_virial = it.last_virial + (virial - it.last_virial) * omega;
+                }
+                (it.last_x, it.last_virial, it.virial) = (*x, it.virial, next_virial);
+                let predicted = prev[i] + vel[i] * dt;
+                *x = predicted + (next - predicted).clamp_length_max(total);
             }
-            let [dx, dy, lever, _] = lane_sums([dx, dy, lever, Vec4::ZERO]).to_array();
-            let virial = it.virial + (lever + wall_lever * li * blk.boundary[n].share);
-            let mut delta = Vec2::new(dx, dy);
-            // The wall's share of ∇C_i, through the particle's own λ (λ < 0: away).
-            delta -= blk.boundary[n].push * li;
-            let d = if delta.is_finite() { delta.clamp_length_max(cap) } else { Vec2::ZERO };
-            let (mut next, mut next_virial) = (*x + d, virial);
-            if omega != 1.0 {
-                next = it.last_x + (next - it.last_x) * omega;
-                next_virial = it.last_virial + (virial - it.last_virial) * omega;
-            }
-            (it.last_x, it.last_virial, it.virial) = (*x, it.virial, next_virial);
-            let predicted = prev[i] + vel[i] * dt;
-            *x = predicted + (next - predicted).clamp_length_max(total);
-        }
-    });
+        },
+    );
 }
 
 /// The substep PBF may take: at most `max_dt`, and a particle moving at `max_speed` crosses at

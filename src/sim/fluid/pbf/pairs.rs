@@ -7,7 +7,7 @@ use super::PbfReport;
 use crate::sim::fluid::grid::SpatialHash;
 use crate::sim::fluid::kernels::COINCIDENT_FRACTION;
 use crate::sim::fluid::particles::{ParticleStore, permute};
-use crate::sim::fluid::threads::{CHUNK, Threads};
+use crate::sim::fluid::threads::{CHUNK, Threads, vex};
 use crate::sim::fluid::wcsph::SphParams;
 use crate::sim::walls::{BoundaryTerms, WallSet};
 use glam::{Mat4, Vec2, Vec4};
@@ -88,6 +88,7 @@ pub(super) const PACK: [[u8; 4]; 16] = {
 
 impl Candidates {
     /// Copies out the neighbourhood of the cell holding `xi`, unless it is the one held.
+    #[inline(always)]
     pub(super) fn fill(&mut self, grid: &SpatialHash, xi: Vec2, pos: &[Vec2]) {
         let cell = grid.cell_coords(xi);
         if self.cell == Some(cell) {
@@ -111,6 +112,7 @@ impl Candidates {
     }
 
     /// Appends to `list` the candidates within `h2` of slot `i` at `xi`, `i` itself left out.
+    #[inline(always)]
     pub(super) fn scan(&self, xi: Vec2, i: usize, h2: f32, list: &mut Vec<u32>) {
         let (px, py, h2) = (Vec4::splat(xi.x), Vec4::splat(xi.y), Vec4::splat(h2));
         // Where `i` itself sits, to leave it out (usize::MAX: not a candidate).
@@ -160,7 +162,7 @@ impl PairBlock {
     /// `LEVER`: between iterations nothing reads W, and after the last nothing reads the lever.
     /// Without `GRAD` only W and the density are computed (no square root or division): after
     /// the last iteration only vorticity reads the gradients, and the λ nothing reads.
-    #[inline]
+    #[inline(always)]
     pub(super) fn evaluate<const W: bool, const LEVER: bool, const GRAD: bool>(
         &mut self,
         c: &Consts,
@@ -380,27 +382,35 @@ pub(super) fn search(
         b.boundary.clear();
         b.candidates.cell = None;
     }
-    density_pass(threads, params, c, blocks, store, |blk, n, i, pos| {
-        let xi = pos[i];
-        blk.boundary.push(walls.map_or_else(BoundaryTerms::default, |w| w.boundary_terms(xi, &c.kernels)));
-        blk.candidates.fill(grid, xi, pos);
-        blk.candidates.scan(xi, i, c.kernels.h2, &mut blk.list);
-        // The kernel terms in a second, dense sweep: in the search a third of the lanes would
-        // be outside h, and each pair three pushes.
-        let real = blk.list.len();
-        let pairs = real.next_multiple_of(4);
-        blk.list.resize(pairs, i as u32);
-        blk.start.push(real as u32);
-        // The pair caches only ever grow: every pass writes a pair's terms before any reads
-        // them, so what lies past this substep's pairs is never read, and zeroing it anew
-        // each substep was 1.5 % of a run.
-        if blk.gx.len() < pairs {
-            for v in [&mut blk.gx, &mut blk.gy, &mut blk.w, &mut blk.rg] {
-                v.resize(pairs, 0.0);
+    density_pass(
+        threads,
+        params,
+        c,
+        blocks,
+        store,
+        #[inline(always)]
+        |blk, n, i, pos| {
+            let xi = pos[i];
+            blk.boundary.push(walls.map_or_else(BoundaryTerms::default, |w| w.boundary_terms(xi, &c.kernels)));
+            blk.candidates.fill(grid, xi, pos);
+            blk.candidates.scan(xi, i, c.kernels.h2, &mut blk.list);
+            // The kernel terms in a second, dense sweep: in the search a third of the lanes would
+            // be outside h, and each pair three pushes.
+            let real = blk.list.len();
+            let pairs = real.next_multiple_of(4);
+            blk.list.resize(pairs, i as u32);
+            blk.start.push(real as u32);
+            // The pair caches only ever grow: every pass writes a pair's terms before any reads
+            // them, so what lies past this substep's pairs is never read, and zeroing it anew
+            // each substep was 1.5 % of a run.
+            if blk.gx.len() < pairs {
+                for v in [&mut blk.gx, &mut blk.gy, &mut blk.w, &mut blk.rg] {
+                    v.resize(pairs, 0.0);
+                }
             }
-        }
-        blk.evaluate::<true, true, true>(c, n, i, pos)
-    })
+            blk.evaluate::<true, true, true>(c, n, i, pos)
+        },
+    )
 }
 
 /// Density, constraint and λ of every particle over the pairs found by [`search`], caching
@@ -417,21 +427,35 @@ pub(super) fn lambdas(
 ) -> PbfReport {
     let blocks = &mut scratch.blocks;
     match (last, gradients) {
-        (false, _) => density_pass(threads, params, c, blocks, store, |blk, n, i, pos| {
-            blk.evaluate::<false, true, true>(c, n, i, pos)
-        }),
-        (true, true) => density_pass(threads, params, c, blocks, store, |blk, n, i, pos| {
-            blk.evaluate::<true, false, true>(c, n, i, pos)
-        }),
-        (true, false) => density_pass(threads, params, c, blocks, store, |blk, n, i, pos| {
-            blk.evaluate::<true, false, false>(c, n, i, pos)
-        }),
+        (false, _) => evaluate_all::<false, true, true>(threads, params, c, blocks, store),
+        (true, true) => evaluate_all::<true, false, true>(threads, params, c, blocks, store),
+        (true, false) => evaluate_all::<true, false, false>(threads, params, c, blocks, store),
     }
+}
+
+/// [`PairBlock::evaluate`] over every particle's pairs, through [`density_pass`]. The closure is
+/// `#[inline(always)]`, so the pair loop is built into the pass's AVX path.
+fn evaluate_all<const W: bool, const LEVER: bool, const GRAD: bool>(
+    threads: Threads,
+    params: &SphParams,
+    c: &Consts,
+    blocks: &mut [PairBlock],
+    store: &mut ParticleStore,
+) -> PbfReport {
+    density_pass(
+        threads,
+        params,
+        c,
+        blocks,
+        store,
+        #[inline(always)]
+        |blk, n, i, pos| blk.evaluate::<W, LEVER, GRAD>(c, n, i, pos),
+    )
 }
 
 /// Runs `pairs` (block, index in the block, slot, positions → the particle's sums) for every
 /// particle, a block per task, and stores each particle's density and λ; returns the
-/// compressions.
+/// compressions. Each block runs through [`vex!`], so `pairs` should inline into it.
 pub(super) fn density_pass(
     threads: Threads,
     params: &SphParams,
@@ -444,17 +468,19 @@ pub(super) fn density_pass(
     let pos = &pos[..];
     type Task<'a> = (usize, (&'a mut PairBlock, (&'a mut [f32], &'a mut [f32])));
     let run = |(b, (blk, (density, lambda))): Task| -> (f64, f32) {
-        let (mut sum, mut max) = (0.0f64, 0.0f32);
-        for n in 0..density.len() {
-            let i = b * CHUNK + n;
-            let sums = pairs(blk, n, i, pos);
-            let (rho, l, err) = sums.constraint(params, c, &blk.boundary[n]);
-            density[n] = rho;
-            lambda[n] = l;
-            sum += f64::from(err);
-            max = max.max(err);
-        }
-        (sum, max)
+        vex!({
+            let (mut sum, mut max) = (0.0f64, 0.0f32);
+            for n in 0..density.len() {
+                let i = b * CHUNK + n;
+                let sums = pairs(blk, n, i, pos);
+                let (rho, l, err) = sums.constraint(params, c, &blk.boundary[n]);
+                density[n] = rho;
+                lambda[n] = l;
+                sum += f64::from(err);
+                max = max.max(err);
+            }
+            (sum, max)
+        })
     };
     let parts: Vec<(f64, f32)> = match threads {
         Threads::Single => blocks

@@ -40,36 +40,46 @@ pub fn update_velocities(
         let ParticleStore { vel, inv_density, pressure_term, acc, .. } = store;
         let (vel_ro, inv) = (&vel[..], &inv_density[..]);
         // ω_i = Σ_j (m/ρ_j) ∇W_ij × (v_j − v_i), a scalar in 2D (grad holds (m/ρ₀)∇W).
-        map_chunks(threads, &mut pressure_term[..], |first, out| {
-            let blk = s.block(first);
-            for (n, w) in out.iter_mut().enumerate() {
-                let i = first + n;
-                let mut omega = 0.0;
-                for p in blk.pairs(n) {
-                    let j = blk.list[p] as usize;
-                    // ∂v_y/∂x − ∂v_x/∂y: the gradient crossed with the velocity difference.
-                    omega += blk.grad(p).perp_dot(vel_ro[j] - vel_ro[i]) * (rho0 * inv[j]);
+        map_chunks(
+            threads,
+            &mut pressure_term[..],
+            #[inline(always)]
+            |first, out| {
+                let blk = s.block(first);
+                for (n, w) in out.iter_mut().enumerate() {
+                    let i = first + n;
+                    let mut omega = 0.0;
+                    for p in blk.pairs(n) {
+                        let j = blk.list[p] as usize;
+                        // ∂v_y/∂x − ∂v_x/∂y: the gradient crossed with the velocity difference.
+                        omega += blk.grad(p).perp_dot(vel_ro[j] - vel_ro[i]) * (rho0 * inv[j]);
+                    }
+                    *w = omega;
                 }
-                *w = omega;
-            }
-        });
+            },
+        );
         let omega = &pressure_term[..];
         let strength = pbf.vorticity;
         // The new velocities go to `acc`, which then trades places with `vel`.
-        map_chunks(threads, &mut acc[..], |first, out| {
-            let blk = s.block(first);
-            for (n, v) in out.iter_mut().enumerate() {
-                let i = first + n;
-                let mut eta = Vec2::ZERO;
-                for p in blk.pairs(n) {
-                    let j = blk.list[p] as usize;
-                    eta += blk.grad(p) * (omega[j].abs() * rho0 * inv[j]);
+        map_chunks(
+            threads,
+            &mut acc[..],
+            #[inline(always)]
+            |first, out| {
+                let blk = s.block(first);
+                for (n, v) in out.iter_mut().enumerate() {
+                    let i = first + n;
+                    let mut eta = Vec2::ZERO;
+                    for p in blk.pairs(n) {
+                        let j = blk.list[p] as usize;
+                        eta += blk.grad(p) * (omega[j].abs() * rho0 * inv[j]);
+                    }
+                    let n_hat = eta.normalize_or_zero();
+                    // N × ω ẑ in the plane.
+                    *v = vel_ro[i] + Vec2::new(n_hat.y, -n_hat.x) * (strength * omega[i] * dt);
                 }
-                let n_hat = eta.normalize_or_zero();
-                // N × ω ẑ in the plane.
-                *v = vel_ro[i] + Vec2::new(n_hat.y, -n_hat.x) * (strength * omega[i] * dt);
-            }
-        });
+            },
+        );
         std::mem::swap(vel, acc);
     }
     if pbf.xsph > 0.0 {
@@ -77,20 +87,25 @@ pub fn update_velocities(
         let wall_drag = pbf.wall_drag.clamp(0.0, 1.0);
         let ParticleStore { vel, inv_density, acc, .. } = store;
         let (vel_ro, inv) = (&vel[..], &inv_density[..]);
-        map_chunks(threads, &mut acc[..], |first, out| {
-            let blk = s.block(first);
-            for (n, v) in out.iter_mut().enumerate() {
-                let i = first + n;
-                let mut sum = Vec2::ZERO;
-                for p in blk.pairs(n) {
-                    let j = blk.list[p] as usize;
-                    sum += (vel_ro[j] - vel_ro[i]) * (blk.w[p] * m * inv[j]);
+        map_chunks(
+            threads,
+            &mut acc[..],
+            #[inline(always)]
+            |first, out| {
+                let blk = s.block(first);
+                for (n, v) in out.iter_mut().enumerate() {
+                    let i = first + n;
+                    let mut sum = Vec2::ZERO;
+                    for p in blk.pairs(n) {
+                        let j = blk.list[p] as usize;
+                        sum += (vel_ro[j] - vel_ro[i]) * (blk.w[p] * m * inv[j]);
+                    }
+                    // The walls' kernel share counts as fluid at rest: a no-slip drag.
+                    sum -= vel_ro[i] * (blk.boundary[n].share * wall_drag);
+                    *v = vel_ro[i] + sum * c;
                 }
-                // The walls' kernel share counts as fluid at rest: a no-slip drag.
-                sum -= vel_ro[i] * (blk.boundary[n].share * wall_drag);
-                *v = vel_ro[i] + sum * c;
-            }
-        });
+            },
+        );
         std::mem::swap(vel, acc);
     }
     store.vel.iter().map(|v| v.length_squared()).fold(0.0, f32::max).sqrt()
