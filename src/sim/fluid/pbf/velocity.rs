@@ -2,7 +2,7 @@
 //! and XSPH viscosity over the solve's neighbour pairs.
 
 use super::PbfParams;
-use super::pairs::PbfScratch;
+use super::pairs::{PairBlock, PbfScratch};
 use crate::sim::fluid::particles::ParticleStore;
 use crate::sim::fluid::threads::{Threads, for_chunks2, map_chunks};
 use crate::sim::fluid::wcsph::SphParams;
@@ -40,44 +40,38 @@ pub fn update_velocities(
         let ParticleStore { vel, inv_density, pressure_term, acc, .. } = store;
         let (vel_ro, inv) = (&vel[..], &inv_density[..]);
         // ω_i = Σ_j (m/ρ_j) ∇W_ij × (v_j − v_i), a scalar in 2D (grad holds (m/ρ₀)∇W).
-        map_chunks(
+        per_particle(
             threads,
+            s,
             &mut pressure_term[..],
             #[inline(always)]
-            |first, out| {
-                let blk = s.block(first);
-                for (n, w) in out.iter_mut().enumerate() {
-                    let i = first + n;
-                    let mut omega = 0.0;
-                    for p in blk.pairs(n) {
-                        let j = blk.list[p] as usize;
-                        // ∂v_y/∂x − ∂v_x/∂y: the gradient crossed with the velocity difference.
-                        omega += blk.grad(p).perp_dot(vel_ro[j] - vel_ro[i]) * (rho0 * inv[j]);
-                    }
-                    *w = omega;
+            |blk, n, i| {
+                let mut omega = 0.0;
+                for p in blk.pairs(n) {
+                    let j = blk.list[p] as usize;
+                    // ∂v_y/∂x − ∂v_x/∂y: the gradient crossed with the velocity difference.
+                    omega += blk.grad(p).perp_dot(vel_ro[j] - vel_ro[i]) * (rho0 * inv[j]);
                 }
+                omega
             },
         );
         let omega = &pressure_term[..];
         let strength = pbf.vorticity;
         // The new velocities go to `acc`, which then trades places with `vel`.
-        map_chunks(
+        per_particle(
             threads,
+            s,
             &mut acc[..],
             #[inline(always)]
-            |first, out| {
-                let blk = s.block(first);
-                for (n, v) in out.iter_mut().enumerate() {
-                    let i = first + n;
-                    let mut eta = Vec2::ZERO;
-                    for p in blk.pairs(n) {
-                        let j = blk.list[p] as usize;
-                        eta += blk.grad(p) * (omega[j].abs() * rho0 * inv[j]);
-                    }
-                    let n_hat = eta.normalize_or_zero();
-                    // N × ω ẑ in the plane.
-                    *v = vel_ro[i] + Vec2::new(n_hat.y, -n_hat.x) * (strength * omega[i] * dt);
+            |blk, n, i| {
+                let mut eta = Vec2::ZERO;
+                for p in blk.pairs(n) {
+                    let j = blk.list[p] as usize;
+                    eta += blk.grad(p) * (omega[j].abs() * rho0 * inv[j]);
                 }
+                let n_hat = eta.normalize_or_zero();
+                // N × ω ẑ in the plane.
+                vel_ro[i] + Vec2::new(n_hat.y, -n_hat.x) * (strength * omega[i] * dt)
             },
         );
         std::mem::swap(vel, acc);
@@ -87,26 +81,44 @@ pub fn update_velocities(
         let wall_drag = pbf.wall_drag.clamp(0.0, 1.0);
         let ParticleStore { vel, inv_density, acc, .. } = store;
         let (vel_ro, inv) = (&vel[..], &inv_density[..]);
-        map_chunks(
+        per_particle(
             threads,
+            s,
             &mut acc[..],
             #[inline(always)]
-            |first, out| {
-                let blk = s.block(first);
-                for (n, v) in out.iter_mut().enumerate() {
-                    let i = first + n;
-                    let mut sum = Vec2::ZERO;
-                    for p in blk.pairs(n) {
-                        let j = blk.list[p] as usize;
-                        sum += (vel_ro[j] - vel_ro[i]) * (blk.w[p] * m * inv[j]);
-                    }
-                    // The walls' kernel share counts as fluid at rest: a no-slip drag.
-                    sum -= vel_ro[i] * (blk.boundary[n].share * wall_drag);
-                    *v = vel_ro[i] + sum * c;
+            |blk, n, i| {
+                let mut sum = Vec2::ZERO;
+                for p in blk.pairs(n) {
+                    let j = blk.list[p] as usize;
+                    sum += (vel_ro[j] - vel_ro[i]) * (blk.w[p] * m * inv[j]);
                 }
+                // The walls' kernel share counts as fluid at rest: a no-slip drag.
+                sum -= vel_ro[i] * (blk.boundary[n].share * wall_drag);
+                vel_ro[i] + sum * c
             },
         );
         std::mem::swap(vel, acc);
     }
     store.vel.iter().map(|v| v.length_squared()).fold(0.0, f32::max).sqrt()
+}
+
+/// Writes `f(block, index in the block, slot)` for every particle into `out`, a block per task
+/// through the AVX path ([`map_chunks`]); `f` should be `#[inline(always)]` to be built into it.
+fn per_particle<T: Send>(
+    threads: Threads,
+    scratch: &PbfScratch,
+    out: &mut [T],
+    f: impl Fn(&PairBlock, usize, usize) -> T + Sync,
+) {
+    map_chunks(
+        threads,
+        out,
+        #[inline(always)]
+        |first, out| {
+            let blk = scratch.block(first);
+            for (n, o) in out.iter_mut().enumerate() {
+                *o = f(blk, n, first + n);
+            }
+        },
+    );
 }
