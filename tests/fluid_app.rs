@@ -213,7 +213,7 @@ fn pbf_balanced_preset_holds_the_tank_within_3_percent() {
     let tank = settle_tank(SolverKind::Pbf, Some(Preset::Balanced));
     tank.assert_pressure(0.03);
     assert!(tank.density_error < 0.03, "mean density error {}", tank.density_error);
-    // Calm: 0.09 m/s RMS (measured; 0.06 at Chebyshev ρ 0.9 and CFL 1).
+    // Calm: 0.09 m/s RMS (measured).
     assert!(tank.v_rms < 0.1, "RMS speed {} m/s", tank.v_rms);
 }
 
