@@ -1,12 +1,13 @@
 //! The surface-tension measurements of `docs/measurements.md`: how a square drop with no
 //! gravity approaches a circle for several σ, and the pressure inside round drops against
-//! Laplace's law Δp = σ/R. Run with `cargo run --release --example capillarity`.
+//! Laplace's law Δp = σ/R. Run with `cargo run --release --example capillarity`; `RADII` and
+//! `SIGMAS` (comma-separated, m and N/m) replace the drops' radii and tensions.
 
 use glam::Vec2;
 use mazeflow::sim::fluid::Fluid;
-use mazeflow::sim::fluid::kernels::Kernels;
 use mazeflow::sim::fluid::particles::ParticleStore;
 use mazeflow::sim::fluid::stats;
+use mazeflow::sim::fluid::wcsph;
 use mazeflow::sim::geom::Aabb;
 use mazeflow::sim::physics::{Physics, SolverKind};
 use mazeflow::sim::walls::WallSet;
@@ -46,40 +47,26 @@ fn roundness(fluid: &Fluid) -> f32 {
     stats::roundness(&fluid.store.pos, DX * DX).expect("the drop has particles")
 }
 
-/// The mean over the particles within half a radius of the centre of the Tait pressure and of
-/// the cohesive force's virial (n/4) Σ_j r_ij · F_ij (Pa), the pair force's share of the
-/// mechanical pressure.
+/// The mean over the particles within half a radius of the centre of their Tait pressure and
+/// of their mechanical pressure, the pressure forces' virial (Pa). The line tension acts on
+/// the outline only, so it adds nothing to either there.
 fn inner_pressure(fluid: &Fluid, radius: f32) -> (f64, f64) {
     let params = fluid.solver.params();
-    let kernels = Kernels::new(params.h);
     let s = &fluid.store;
     let c = centroid(fluid);
-    let (mut tait, mut virial, mut count) = (0.0f64, 0.0f64, 0);
-    for i in (0..s.len()).filter(|&i| s.pos[i].distance(c) < 0.5 * radius) {
-        let sum: f32 = s
-            .pos
-            .iter()
-            .map(|&xj| (s.pos[i] - xj).dot(kernels.cohesion(s.pos[i] - xj, s.pos[i].distance_squared(xj))))
-            .sum();
-        // The pressure force's own virial, −m² (p_i/ρ_i² + p_j/ρ_j²) r·∇W times the scale, ∇W
-        // the density's gradient, its core's included.
-        let press: f32 = (0..s.len())
-            .filter(|&j| s.pos[i].distance_squared(s.pos[j]) < kernels.h2)
-            .map(|j| {
-                let r = s.pos[i] - s.pos[j];
-                let grad = r * params.density_grad_factor(&kernels, r.length_squared());
-                -params.mass
-                    * params.mass
-                    * (s.pressure_term[i] + s.pressure_term[j])
-                    * r.dot(grad)
-                    * params.pressure_scale
-            })
-            .sum();
-        tait += f64::from(s.density[i] / params.mass / 4.0 * press);
-        virial += f64::from(s.density[i] / params.mass / 4.0 * sum * params.cohesion);
-        count += 1;
+    let inner: Vec<usize> = (0..s.len()).filter(|&i| s.pos[i].distance(c) < 0.5 * radius).collect();
+    let mean = |f: &dyn Fn(usize) -> f32| inner.iter().map(|&i| f64::from(f(i))).sum::<f64>() / inner.len() as f64;
+    (mean(&|i| s.pressure[i]), mean(&|i| wcsph::pressure_virial(params, s, i)))
+}
+
+/// The comma-separated numbers in the environment variable `name`, or `default`.
+fn list(name: &str, default: &[f32]) -> Vec<f32> {
+    match std::env::var(name) {
+        Ok(v) => {
+            v.split(',').map(|x| x.trim().parse().unwrap_or_else(|_| panic!("{name}: not a number: {x}"))).collect()
+        }
+        Err(_) => default.to_vec(),
     }
-    (tait / f64::from(count), virial / f64::from(count))
 }
 
 fn main() {
@@ -99,10 +86,11 @@ fn main() {
         "round drops, viscosity {VISCOSITY} Pa·s, {SETTLE} s to settle, then the mean of {SAMPLES} samples 0.05 s apart"
     );
     println!(
-        "R (m) | σ (N/m) | σ/R (Pa) | pressure-force virial (Pa) | cohesive virial (Pa) | total (Pa) | total / (σ/R)"
+        "R (m) | σ (N/m) | σ/R (Pa) | Tait pressure (Pa) | / (σ/R) | pressure-force virial (Pa) | / (σ/R) | \
+         outline radius R_o = L/2π (m) | Tait / (σ/R_o) | virial / (σ/R_o)"
     );
-    for radius in [0.1f32, 0.15, 0.2] {
-        for sigma in [2.0f32, 10.0, 50.0] {
+    for radius in list("RADII", &[0.1, 0.15, 0.2]) {
+        for sigma in list("SIGMAS", &[2.0, 10.0, 50.0]) {
             let physics = Physics { viscosity: VISCOSITY, surface_tension: sigma, ..Physics::default() };
             let mut fluid = drop(|p| p.length() < radius, physics);
             fluid.step(SETTLE);
@@ -114,10 +102,15 @@ fn main() {
                 virial += v / f64::from(SAMPLES);
             }
             let laplace = f64::from(sigma / radius);
+            let params = fluid.solver.params();
+            let outline = params.outline.length(&fluid.store.pos) / std::f64::consts::TAU;
+            let at_outline = f64::from(sigma) / outline;
             println!(
-                "{radius} | {sigma} | {laplace:.1} | {tait:.1} | {virial:.1} | {:.1} | {:.2}",
-                tait + virial,
-                (tait + virial) / laplace
+                "{radius} | {sigma} | {laplace:.1} | {tait:.1} | {:.3} | {virial:.1} | {:.3} | {outline:.4} | {:.3} | {:.3}",
+                tait / laplace,
+                virial / laplace,
+                tait / at_outline,
+                virial / at_outline
             );
         }
     }

@@ -3,6 +3,7 @@
 
 use super::fluid::kernels::{DensityCore, Kernels};
 use super::fluid::pbf::{MAX_CHEBYSHEV, PbfParams};
+use super::fluid::tension::Outline;
 use super::fluid::wcsph::{SphParams, lattice_scale};
 use super::settings::{ANY, Choice, choice_setting, settings};
 use super::walls::WallResponse;
@@ -61,7 +62,7 @@ settings! {
         pub gamma: f32 = 7.0, bounds 1.0..=10.0;
         /// WCSPH: dynamic viscosity μ (Pa·s), also the no-slip drag of the walls.
         pub viscosity: f32 = 10.0, bounds 0.0..=1e5;
-        /// WCSPH: surface tension σ (N/m), as a cohesive pair force; 0 switches it off at no cost.
+        /// WCSPH: surface tension σ (N/m), a line tension along the water's outline; 0 switches it off at no cost.
         pub surface_tension: f32 = 0.0, bounds 0.0..=1e3;
         /// Wall restitution: the share of the normal speed kept, reversed (1).
         pub restitution: f32 = 0.0, bounds 0.0..=1.0;
@@ -132,7 +133,7 @@ impl Physics {
             viscosity: self.viscosity,
             surface_tension: self.surface_tension,
             gravity: self.gravity,
-            cohesion: self.surface_tension / kernels.cohesion_tension(dx),
+            outline: Outline::new(dx, h),
             viscosity_scale: lattice_scale(kernels.lattice_viscosity_moment(dx)),
             core: DensityCore::new(&kernels, dx),
             pressure_scale: lattice_scale(kernels.lattice_poly6_moment(dx)),

@@ -179,63 +179,6 @@ impl Kernels {
         0.25 * self.lattice_sum(dx, |k, r2| r2 * k.visc_lap(r2.sqrt()))
     }
 
-    /// The cohesive pair force's shape (m⁷): the force on particle i from j at offset
-    /// `r = x_i − x_j` is s · this for a strength s (N/m⁷), −d² r² r with d = h² − r²: a pull
-    /// only (the pressure does the pushing), zero at r = 0 and smoothly zero at h.
-    #[inline]
-    pub fn cohesion(&self, r: Vec2, r2: f32) -> Vec2 {
-        if r2 >= self.h2 {
-            return Vec2::ZERO;
-        }
-        let d = self.h2 - r2;
-        r * (-d * d * r2)
-    }
-
-    /// The potential u of [`Kernels::cohesion`] (m⁸), whose −∇u is the force shape:
-    /// ½ d³ (d/4 − h²/3), a well deepest at r = 0 and zero from h on.
-    #[inline]
-    pub fn cohesion_potential(&self, r2: f32) -> f32 {
-        if r2 >= self.h2 {
-            return 0.0;
-        }
-        let d = self.h2 - r2;
-        0.5 * d * d * d * (0.25 * d - self.h2 / 3.0)
-    }
-
-    /// The surface energy per metre (m⁷) of a square lattice of spacing `dx` held together by
-    /// [`Kernels::cohesion_potential`] at unit strength: half the work of pulling it apart
-    /// along a row, −½ Σ u over the pairs across the cut, per metre of cut. A strength σ over
-    /// this gives the lattice the surface tension σ.
-    pub fn lattice_cohesion_tension(&self, dx: f32) -> f32 {
-        let n = (self.h / dx).ceil() as i32;
-        let mut sum = 0.0f64;
-        // One column of the lower half (rows 0, −1, …) against the whole upper half (rows ≥ 1).
-        for k in 0..n {
-            for j in 1..=n - k {
-                for i in -n..=n {
-                    let r = Vec2::new(i as f32, (j + k) as f32) * dx;
-                    sum -= f64::from(self.cohesion_potential(r.length_squared()));
-                }
-            }
-        }
-        (0.5 * sum / f64::from(dx)) as f32
-    }
-
-    /// The continuum limit of [`Kernels::lattice_cohesion_tension`] (m⁷): −n² ∫₀^h u r² dr
-    /// for n = 1/dx² particles per m², which is 8 n² h¹¹/2079 for this potential.
-    pub fn continuum_cohesion_tension(&self, dx: f32) -> f32 {
-        let (n, h) = (1.0 / f64::from(dx * dx), f64::from(self.h));
-        (8.0 * n * n * h.powi(11) / 2079.0) as f32
-    }
-
-    /// The surface energy per metre at unit strength (m⁷) the cohesion is calibrated by: the
-    /// lattice's, but no less than half the continuum's. Near h = dx the lattice has almost no
-    /// pair within h across a cut (none at h = dx), and calibrating by it would make the
-    /// strength, and so the pull of any pair closer than a spacing, unbounded.
-    pub fn cohesion_tension(&self, dx: f32) -> f32 {
-        self.lattice_cohesion_tension(dx).max(0.5 * self.continuum_cohesion_tension(dx))
-    }
-
     /// [`Kernels::lattice_sum`] of the density kernel (poly6): calibrates the particle mass so a
     /// freshly filled block starts at the rest density.
     pub fn lattice_density_sum(&self, dx: f32) -> f32 {
@@ -363,56 +306,11 @@ mod tests {
     }
 
     #[test]
-    fn cohesion_is_the_gradient_of_its_potential_and_only_pulls() {
-        let k = Kernels::new(1.3);
-        let e = 1e-3f32;
-        let u = |x: f32, y: f32| k.cohesion_potential(x * x + y * y);
-        for (x, y) in [(0.4f32, -0.25f32), (0.1, 0.9), (-1.0, 0.5)] {
-            let f = k.cohesion(Vec2::new(x, y), x * x + y * y);
-            let fd = -Vec2::new(u(x + e, y) - u(x - e, y), u(x, y + e) - u(x, y - e)) / (2.0 * e);
-            assert!((f - fd).length() < 1e-3 * fd.length(), "({x}, {y}): {f} vs {fd}");
-            assert!(f.dot(Vec2::new(x, y)) < 0.0, "pulls towards the partner");
-        }
-    }
-
-    #[test]
-    fn lattice_cohesion_tension_approaches_the_continuum_value() {
-        // A pair potential u between n particles per m² gives a sharp flat surface the energy
-        // σ = −n² ∫₀^h u(r) r² dr per metre (half the pair energy across a cut); the lattice
-        // sum tends to it as h/dx grows.
-        let (h, steps) = (1.0f32, 100_000);
-        let k = Kernels::new(h);
-        let integral: f64 = (0..steps)
-            .map(|i| {
-                let r = (i as f64 + 0.5) / steps as f64 * f64::from(h);
-                f64::from(k.cohesion_potential((r * r) as f32)) * r * r / steps as f64
-            })
-            .sum();
-        let mut last = f64::INFINITY;
-        for ratio in [2.0f32, 3.0, 4.0, 6.0] {
-            let dx = h / ratio;
-            let n = 1.0 / f64::from(dx * dx);
-            let continuum = -n * n * integral;
-            let closed = f64::from(k.continuum_cohesion_tension(dx));
-            assert!((closed / continuum - 1.0).abs() < 1e-5, "closed form {closed} vs {continuum}");
-            let error = (f64::from(k.lattice_cohesion_tension(dx)) / continuum - 1.0).abs();
-            assert!(error < 0.08 && error < last, "h/dx = {ratio}: {error}");
-            assert_eq!(k.cohesion_tension(dx), k.lattice_cohesion_tension(dx));
-            last = error;
-        }
-        assert!(last < 0.02, "h/dx = 6: {last}");
-        // At h = dx the lattice has no pair within h across a cut; half the continuum stands in.
-        assert_eq!(k.lattice_cohesion_tension(h), 0.0);
-        assert_eq!(k.cohesion_tension(h), 0.5 * k.continuum_cohesion_tension(h));
-    }
-
-    #[test]
     fn gradients_are_finite_and_zero_at_the_origin() {
         let k = Kernels::new(0.05);
         assert_eq!(k.spiky_grad(Vec2::ZERO, 0.0), Vec2::ZERO);
         assert_eq!(k.poly6_grad(Vec2::ZERO, 0.0), Vec2::ZERO);
         assert!(k.visc_lap(0.0).is_finite());
-        assert_eq!(k.cohesion(Vec2::ZERO, 0.0), Vec2::ZERO);
         let tiny = Vec2::splat(1e-30);
         assert!(k.spiky_grad(tiny, tiny.length()).is_finite());
     }
@@ -448,8 +346,6 @@ mod tests {
         assert_eq!(k.poly6(k.h2), 0.0);
         assert_eq!(k.spiky_grad(Vec2::new(0.1, 0.0), 0.1), Vec2::ZERO);
         assert_eq!(k.visc_lap(0.2), 0.0);
-        assert_eq!(k.cohesion(Vec2::new(0.1, 0.0), k.h2), Vec2::ZERO);
-        assert_eq!(k.cohesion_potential(k.h2), 0.0);
         assert!(k.poly6(0.99 * k.h2) > 0.0);
     }
 }

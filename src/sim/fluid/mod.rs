@@ -10,6 +10,7 @@ pub mod particles;
 pub mod pbf;
 pub mod solver;
 pub mod stats;
+pub mod tension;
 pub mod threads;
 pub mod timestep;
 pub mod wcsph;

@@ -17,11 +17,10 @@
 //! - The viscosity term between particles is scaled by the lattice's Laplacian moment
 //!   ([`SphParams::viscosity_scale`]), which at h/dx = 2 recovers only 0.86 of a Laplacian:
 //!   without it, water between walls flowed as if 14 % less viscous than set.
-//! - Surface tension is a cohesive pair force ([`Kernels::cohesion`]) whose strength gives a
-//!   lattice's surface the energy σ per metre, not the seed's colour-field force −σ ∇²C n̂
-//!   (its lines 11–14): that one pushes the outermost particles outwards, where ∇²C > 0, and
-//!   pulls a drop apart. A pair force keeps momentum and energy, so a square drop pulls itself
-//!   round and settles.
+//! - Surface tension is a line tension σ along the water's outline ([`Outline`]), not the
+//!   seed's colour-field force −σ ∇²C n̂ (its lines 11–14): that one pushes the outermost
+//!   particles outwards, where ∇²C > 0, and pulls a drop apart. The line tension keeps
+//!   momentum, pulls a square drop round and gives a drop Laplace's pressure σ/R.
 //!
 //! Walls take part as fluid at rest filling the space behind them (their kernel share comes
 //! from [`WallSet::boundary_terms`]): they lend density, push back with the particle's pressure
@@ -34,6 +33,7 @@
 use super::grid::SpatialHash;
 use super::kernels::{COINCIDENT_FRACTION, DensityCore, Kernels};
 use super::particles::ParticleStore;
+use super::tension::Outline;
 use super::threads::{CHUNK, Threads, for_chunks2, map_chunks, vex};
 use crate::sim::walls::WallSet;
 use glam::Vec2;
@@ -62,10 +62,8 @@ pub struct SphParams {
     /// [`Kernels::lattice_viscosity_moment`] (1): so a lattice recovers the Laplacian of the
     /// velocity it is meant to.
     pub viscosity_scale: f32,
-    /// Strength s of the cohesive pair force s · [`Kernels::cohesion`] (N/m⁷) that carries
-    /// the surface tension: σ over the surface energy at unit strength
-    /// ([`Kernels::cohesion_tension`]).
-    pub cohesion: f32,
+    /// The outline the surface tension pulls along.
+    pub outline: Outline,
     /// The short-range core of the density ([`DensityCore`]), which keeps particles from
     /// pairing up under pressure.
     pub core: DensityCore,
@@ -277,7 +275,6 @@ pub fn force_chunk<const VISCOUS: bool, const TENSION: bool>(
         let p_over_rho2 = pressure_term[i];
         let mut f_press = Vec2::ZERO;
         let mut f_visc = Vec2::ZERO;
-        let mut f_cohesion = Vec2::ZERO;
         let mut trace = 0.0;
         let mut coincident = 0u32;
         // Two phases: gather the candidates within h without a branch (always write, advance by
@@ -306,11 +303,6 @@ pub fn force_chunk<const VISCOUS: bool, const TENSION: bool>(
             if VISCOUS {
                 let lap = visc_factor * (kernels.h - r2.sqrt());
                 f_visc += (vel[j] - vi) * (lap * inv_rho_j);
-            }
-            if TENSION {
-                // Kernels::cohesion inlined (the pair is within h, so no test).
-                let d = kernels.h2 - r2;
-                f_cohesion -= r * (d * d * r2);
             }
         }
         // Beyond itself, a particle sits on top of another: every kernel gradient vanishes there,
@@ -346,7 +338,7 @@ pub fn force_chunk<const VISCOUS: bool, const TENSION: bool>(
             total += f_visc * (params.viscosity * params.viscosity_scale * m * inv_rho);
         }
         if TENSION {
-            total += f_cohesion * (params.cohesion / m);
+            total += params.outline.pull(pos, i, &near[..count]) * (params.surface_tension / m);
         }
         *a = total;
         moment.max_speed = moment.max_speed.max(vi.length_squared());
@@ -356,6 +348,24 @@ pub fn force_chunk<const VISCOUS: bool, const TENSION: bool>(
     moment.max_speed = moment.max_speed.sqrt();
     moment.max_accel = moment.max_accel.sqrt();
     moment
+}
+
+/// The mechanical pressure at particle `i` (Pa): the virial of the pressure forces on it,
+/// (n_i/4) Σ_j r_ij · F_ij with n_i = ρ_i/m, from the store's last density pass. Where no
+/// other force acts (inside a drop, away from its outline) this is the pressure that carries
+/// the load. Brute force over the store, for tests and measurements.
+pub fn pressure_virial(params: &SphParams, store: &ParticleStore, i: usize) -> f32 {
+    let kernels = Kernels::new(params.h);
+    let (xi, pi) = (store.pos[i], store.pressure_term[i]);
+    let mut sum = 0.0;
+    for (&xj, &pj) in store.pos.iter().zip(&store.pressure_term) {
+        let r = xi - xj;
+        let r2 = r.length_squared();
+        if r2 < kernels.h2 {
+            sum -= (pi + pj) * r2 * params.density_grad_factor(&kernels, r2);
+        }
+    }
+    store.density[i] * params.mass * params.pressure_scale * sum / 4.0
 }
 
 /// The density pass over the whole store.
@@ -462,7 +472,7 @@ mod tests {
             viscosity: 0.0,
             surface_tension: 0.0,
             gravity: Vec2::ZERO,
-            cohesion: 0.0,
+            outline: Outline::new(h / 2.0, h),
             viscosity_scale: 1.0,
             core: DensityCore::new(&Kernels::new(h), h / 2.0),
             pressure_scale: 1.0,
@@ -509,13 +519,7 @@ mod tests {
 
     #[test]
     fn isolated_particle_has_self_density_and_only_gravity() {
-        let p = SphParams {
-            gravity: Vec2::new(0.0, -9.81),
-            surface_tension: 0.07,
-            cohesion: 1e9,
-            viscosity: 1.0,
-            ..params(0.1)
-        };
+        let p = SphParams { gravity: Vec2::new(0.0, -9.81), surface_tension: 0.07, viscosity: 1.0, ..params(0.1) };
         let (mut store, hash) = prepared(&[Vec2::new(0.3, 0.2)], &p);
         compute_density(Threads::Single, &p, &hash, None, &mut store);
         assert_eq!(store.density[0], p.mass * Kernels::new(p.h).poly6(0.0));
