@@ -1,7 +1,8 @@
 //! The surface-tension measurements of `docs/measurements.md`: how a square drop with no
 //! gravity approaches a circle for several σ, and the pressure inside round drops against
 //! Laplace's law Δp = σ/R. Run with `cargo run --release --example capillarity`; `RADII` and
-//! `SIGMAS` (comma-separated, m and N/m) replace the drops' radii and tensions.
+//! `SIGMAS` (comma-separated, m and N/m) replace the drops' radii and tensions, `VISCOSITY`
+//! (Pa·s) and `SETTLE` (s) their viscosity and settling time.
 
 use glam::Vec2;
 use mazeflow::sim::fluid::Fluid;
@@ -14,9 +15,10 @@ use mazeflow::sim::walls::WallSet;
 
 /// Spacing (m).
 const DX: f32 = 0.01;
-/// Viscosity of the Laplace drops (Pa·s): enough to damp their oscillation while they settle.
+/// Viscosity of the Laplace drops (Pa·s), unless `VISCOSITY` sets it: enough to damp their
+/// oscillation while they settle.
 const VISCOSITY: f32 = 50.0;
-/// Settling time of the Laplace drops (s).
+/// Settling time of the Laplace drops (s), unless `SETTLE` sets it.
 const SETTLE: f32 = 2.0;
 /// Pressure samples per Laplace drop.
 const SAMPLES: u32 = 20;
@@ -82,8 +84,9 @@ fn main() {
         println!("{line}");
     }
     println!();
+    let (viscosity, settle) = (list("VISCOSITY", &[VISCOSITY])[0], list("SETTLE", &[SETTLE])[0]);
     println!(
-        "round drops, viscosity {VISCOSITY} Pa·s, {SETTLE} s to settle, then the mean of {SAMPLES} samples 0.05 s apart"
+        "round drops, viscosity {viscosity} Pa·s, {settle} s to settle, then the mean of {SAMPLES} samples 0.05 s apart"
     );
     println!(
         "R (m) | σ (N/m) | σ/R (Pa) | Tait pressure (Pa) | / (σ/R) | pressure-force virial (Pa) | / (σ/R) | \
@@ -91,9 +94,9 @@ fn main() {
     );
     for radius in list("RADII", &[0.1, 0.15, 0.2]) {
         for sigma in list("SIGMAS", &[2.0, 10.0, 50.0]) {
-            let physics = Physics { viscosity: VISCOSITY, surface_tension: sigma, ..Physics::default() };
+            let physics = Physics { viscosity, surface_tension: sigma, ..Physics::default() };
             let mut fluid = drop(|p| p.length() < radius, physics);
-            fluid.step(SETTLE);
+            fluid.step(settle);
             let (mut tait, mut virial) = (0.0, 0.0);
             for _ in 0..SAMPLES {
                 fluid.step(0.05);
