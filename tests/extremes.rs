@@ -211,7 +211,7 @@ fn pbf_water_at_1000_m_per_s_stops_at_a_thin_wall_and_the_governor_steps_in() {
 fn the_smallest_smoothing_ratio_stays_stable_with_and_without_surface_tension() {
     // At h = dx no lattice neighbour lies within h: the lattice calibrations (pressure and
     // viscosity scales) have nothing to measure and must fall back to finite values rather
-    // than divide by zero, and the outline's circles shrink to h/2.
+    // than divide by zero; the outline reaches past h, to 2 dx.
     for sigma in [0.0, 1.0, *Physics::BOUNDS.surface_tension.end()] {
         let what = format!("h = dx, σ = {sigma}");
         run_checked(

@@ -17,6 +17,11 @@ const DX: f32 = 0.01;
 /// The sites of a lattice of spacing dx filling the 1 m box for which `inside` (the offset from
 /// the box's centre) holds, at rest, no gravity, WCSPH at the default stiffness.
 fn drop(inside: impl Fn(Vec2) -> bool, viscosity: f32, sigma: f32) -> Fluid {
+    drop_with(inside, Physics { viscosity, surface_tension: sigma, ..Physics::default() })
+}
+
+/// [`drop`] with the rest of `physics` as given.
+fn drop_with(inside: impl Fn(Vec2) -> bool, physics: Physics) -> Fluid {
     let mut store = ParticleStore::default();
     for j in 0..100 {
         for i in 0..100 {
@@ -26,14 +31,7 @@ fn drop(inside: impl Fn(Vec2) -> bool, viscosity: f32, sigma: f32) -> Fluid {
             }
         }
     }
-    let physics = Physics {
-        solver: SolverKind::Wcsph,
-        spacing: DX,
-        gravity: Vec2::ZERO,
-        viscosity,
-        surface_tension: sigma,
-        ..Physics::default()
-    };
+    let physics = Physics { solver: SolverKind::Wcsph, spacing: DX, gravity: Vec2::ZERO, ..physics };
     let domain = Aabb { min: Vec2::ZERO, max: Vec2::ONE };
     Fluid::new(&physics, WallSet::for_physics(domain, vec![], &physics), store)
 }
@@ -184,4 +182,22 @@ fn a_column_falling_at_the_top_tension_never_gains_energy() {
         let e = energy(&fluid);
         assert!(e <= 1.05 * e0, "after {:.1} s: energy {e:.0} J/m, from {e0:.0} J/m", 0.1 * (frame + 1) as f64);
     }
+}
+
+#[test]
+fn at_the_smallest_smoothing_ratio_the_square_still_pulls_itself_round() {
+    // At h = dx the kernel's neighbours lie closer than the outline's reach, 2 dx, which the
+    // force pass then gathers apart. With circles shrunk to h/2 instead, the bulk's own holes
+    // counted as outline, and the drop spread across the box (its farthest particle 0.47 m
+    // from the centre).
+    let physics = Physics { viscosity: 1.0, surface_tension: 10.0, smoothing_ratio: 1.0, ..Physics::default() };
+    let mut fluid = drop_with(|p| p.x.abs() < 0.15 && p.y.abs() < 0.15, physics);
+    let n = fluid.store.len();
+    fluid.step(1.0);
+    let s = fluid.stats();
+    assert_eq!((s.nonfinite, s.escaped, fluid.store.len()), (0, 0, n), "lost particles");
+    // 1.15 here against the square's 1.21: with no kernel neighbour at rest, the pressure
+    // holds the packing loosely, and corners round more slowly than at h = 2 dx (1.0 in 1 s).
+    let shape = roundness(&fluid);
+    assert!(shape < 1.18, "roundness {shape} after 1 s");
 }

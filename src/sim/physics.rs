@@ -133,7 +133,7 @@ impl Physics {
             viscosity: self.viscosity,
             surface_tension: self.surface_tension,
             gravity: self.gravity,
-            outline: Outline::new(dx, h),
+            outline: Outline::new(dx),
             viscosity_scale: lattice_scale(kernels.lattice_viscosity_moment(dx)),
             core: DensityCore::new(&kernels, dx),
             pressure_scale: lattice_scale(kernels.lattice_poly6_moment(dx)),

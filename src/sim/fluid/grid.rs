@@ -130,11 +130,18 @@ impl SpatialHash {
     /// The (up to three) contiguous slot ranges covering the 3×3 cells around `p`'s cell.
     #[inline]
     pub fn neighbor_ranges(&self, p: Vec2) -> impl Iterator<Item = Range<usize>> + '_ {
+        self.ranges_around(p, 1)
+    }
+
+    /// The contiguous slot ranges, one per row, covering every cell within `reach` cells of
+    /// `p`'s: everything within `reach` cell sizes of `p`.
+    #[inline]
+    pub fn ranges_around(&self, p: Vec2, reach: usize) -> impl Iterator<Item = Range<usize>> + '_ {
         let (cx, cy) = self.cell_coords(p);
-        let x0 = cx.saturating_sub(1);
-        let x1 = (cx + 1).min(self.nx - 1);
-        let y0 = cy.saturating_sub(1);
-        let y1 = (cy + 1).min(self.ny - 1);
+        let x0 = cx.saturating_sub(reach);
+        let x1 = (cx + reach).min(self.nx - 1);
+        let y0 = cy.saturating_sub(reach);
+        let y1 = (cy + reach).min(self.ny - 1);
         (y0..=y1).map(move |y| {
             let row = y * self.nx;
             self.cell_start[row + x0] as usize..self.cell_start[row + x1 + 1] as usize

@@ -9,9 +9,10 @@
 //! frozen packings drops settle into (`docs/design.md`). The pull is equal and opposite on the
 //! two particles, so momentum is kept; between changes of the outline it is −∇ of that energy.
 //!
-//! α is the particle spacing (the square lattice's largest hole has radius dx/√2, so a filled
-//! lattice has no inner outline), capped at h/2 so every particle a circle can hold is among
-//! both ends' neighbours within h.
+//! α is the particle spacing at any smoothing ratio: the square lattice's largest hole has
+//! radius dx/√2, so a filled lattice has no inner outline, where a smaller α would make every
+//! hole of the bulk outline. Pairs and circles need every particle within 2α; below h/dx = 2
+//! that is farther than the kernel's neighbours, and the force pass gathers them apart.
 //!
 //! Walls take no part: the outline runs along a wall as it does along air, so water does not
 //! wet walls (a contact angle of 180°). Counting a wall as filling the circles, tried first,
@@ -29,10 +30,15 @@ pub struct Outline {
 }
 
 impl Outline {
-    /// The outline for particles `spacing` apart with kernel support `h` (α = min(dx, h/2)).
-    pub fn new(spacing: f32, h: f32) -> Self {
-        let alpha = spacing.min(0.5 * h).max(0.0);
+    /// The outline for particles `spacing` apart (α = dx).
+    pub fn new(spacing: f32) -> Self {
+        let alpha = spacing.max(0.0);
         Self { alpha2: alpha * alpha }
+    }
+
+    /// How far a particle's pairs and circles reach, 2α (m).
+    pub fn reach(&self) -> f32 {
+        2.0 * self.alpha2.sqrt()
     }
 
     /// How many sides (0, 1 or 2) of the pair at `a` and `b` are outline: empty circles of
@@ -148,7 +154,7 @@ mod tests {
     #[test]
     fn a_lattice_block_has_its_perimeter_as_outline_and_no_inner_one() {
         let dx = 0.01;
-        let outline = Outline::new(dx, 2.0 * dx);
+        let outline = Outline::new(dx);
         for n in [2usize, 5, 12] {
             let length = outline.length(&square(n, dx));
             let perimeter = 4.0 * (n - 1) as f64 * f64::from(dx);
@@ -168,7 +174,7 @@ mod tests {
         // surrounded, no pair of the particle is outline from either end; and a block's inner
         // particles are found surrounded.
         let dx = 0.01;
-        let outline = Outline::new(dx, 2.0 * dx);
+        let outline = Outline::new(dx);
         let mut rng = ChaCha8Rng::seed_from_u64(9);
         for jitter in [0.0f32, 0.2, 0.5, 1.5] {
             let pos: Vec<Vec2> = square(12, dx)
@@ -198,7 +204,7 @@ mod tests {
         // A jittered block: away from a change of the outline, the pull on each particle is
         // −∂(length)/∂x by central differences, and the pulls sum to zero.
         let dx = 0.01;
-        let outline = Outline::new(dx, 2.0 * dx);
+        let outline = Outline::new(dx);
         let mut rng = ChaCha8Rng::seed_from_u64(5);
         let pos: Vec<Vec2> = square(6, dx)
             .iter()

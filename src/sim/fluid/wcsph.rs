@@ -38,6 +38,7 @@ use super::threads::{CHUNK, Threads, for_chunks2, map_chunks, vex};
 use crate::sim::walls::WallSet;
 use glam::Vec2;
 use rayon::prelude::*;
+use std::ops::Range;
 
 /// Physical parameters of a WCSPH step, in SI units.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -269,6 +270,12 @@ pub fn force_chunk<const VISCOUS: bool, const TENSION: bool>(
     let visc_factor = kernels.visc_lap_factor();
     // Neighbour indices of the particle in hand, reused across the chunk.
     let mut near: Vec<u32> = Vec::with_capacity(64);
+    // The surface tension's neighbours within 2α, when that is farther than h: the cells it
+    // takes to cover them.
+    let reach2 = params.outline.reach().powi(2);
+    let wide = (TENSION && reach2 > kernels.h2)
+        .then(|| ((reach2.sqrt() / hash.cell_size()).ceil() as usize).clamp(1, MAX_REACH_CELLS));
+    let mut around: Vec<u32> = Vec::new();
     for (k, a) in acc.iter_mut().enumerate() {
         let i = start + k;
         let (xi, vi, rho_i) = (pos[i], vel[i], density[i]);
@@ -277,20 +284,8 @@ pub fn force_chunk<const VISCOUS: bool, const TENSION: bool>(
         let mut f_visc = Vec2::ZERO;
         let mut trace = 0.0;
         let mut coincident = 0u32;
-        // Two phases: gather the candidates within h without a branch (always write, advance by
-        // the test; about one in three passes), then do the real work on those alone. An
-        // unpredictable in-or-out branch per candidate cost as much as the arithmetic.
-        let mut count = 0;
-        for range in hash.neighbor_ranges(xi) {
-            if near.len() < count + range.len() {
-                near.resize(count + range.len(), 0);
-            }
-            let first = range.start;
-            for (off, &xj) in pos[range].iter().enumerate() {
-                near[count] = (first + off) as u32;
-                count += usize::from((xi - xj).length_squared() < kernels.h2);
-            }
-        }
+        // Two phases: gather the candidates within h, then do the real work on those alone.
+        let count = gather(hash.neighbor_ranges(xi), pos, xi, kernels.h2, &mut near);
         for &j in &near[..count] {
             let j = j as usize;
             let r = xi - pos[j];
@@ -338,7 +333,15 @@ pub fn force_chunk<const VISCOUS: bool, const TENSION: bool>(
             total += f_visc * (params.viscosity * params.viscosity_scale * m * inv_rho);
         }
         if TENSION {
-            total += params.outline.pull(pos, i, &near[..count]) * (params.surface_tension / m);
+            let pull = match wide {
+                // Below h/dx = 2 the outline reaches past h: its own gather, over more cells.
+                Some(cells) => {
+                    let n = gather(hash.ranges_around(xi, cells), pos, xi, reach2, &mut around);
+                    params.outline.pull(pos, i, &around[..n])
+                }
+                None => params.outline.pull(pos, i, &near[..count]),
+            };
+            total += pull * (params.surface_tension / m);
         }
         *a = total;
         moment.max_speed = moment.max_speed.max(vi.length_squared());
@@ -366,6 +369,29 @@ pub fn pressure_virial(params: &SphParams, store: &ParticleStore, i: usize) -> f
         }
     }
     store.density[i] * params.mass * params.pressure_scale * sum / 4.0
+}
+
+/// The most cells each way the surface tension's gather spans: 2α = 2 dx is two cells of h at
+/// the smallest smoothing ratio, h = dx.
+const MAX_REACH_CELLS: usize = 2;
+
+/// Writes to `list` the slots in `ranges` within `r2` (squared, m²) of `xi` and returns how
+/// many. No branch per candidate: each is written and the count advances by the test (about
+/// one in three passes); an unpredictable in-or-out branch cost as much as the arithmetic.
+#[inline(always)]
+fn gather(ranges: impl Iterator<Item = Range<usize>>, pos: &[Vec2], xi: Vec2, r2: f32, list: &mut Vec<u32>) -> usize {
+    let mut count = 0;
+    for range in ranges {
+        if list.len() < count + range.len() {
+            list.resize(count + range.len(), 0);
+        }
+        let first = range.start;
+        for (off, &xj) in pos[range].iter().enumerate() {
+            list[count] = (first + off) as u32;
+            count += usize::from((xi - xj).length_squared() < r2);
+        }
+    }
+    count
 }
 
 /// The density pass over the whole store.
@@ -472,7 +498,7 @@ mod tests {
             viscosity: 0.0,
             surface_tension: 0.0,
             gravity: Vec2::ZERO,
-            outline: Outline::new(h / 2.0, h),
+            outline: Outline::new(h / 2.0),
             viscosity_scale: 1.0,
             core: DensityCore::new(&Kernels::new(h), h / 2.0),
             pressure_scale: 1.0,
