@@ -6,12 +6,9 @@
 
 use glam::Vec2;
 use mazeflow::sim::fluid::Fluid;
-use mazeflow::sim::fluid::particles::ParticleStore;
-use mazeflow::sim::fluid::stats;
-use mazeflow::sim::fluid::wcsph;
-use mazeflow::sim::geom::Aabb;
-use mazeflow::sim::physics::{Physics, SolverKind};
-use mazeflow::sim::walls::WallSet;
+use mazeflow::sim::fluid::tension::free_drop;
+use mazeflow::sim::fluid::{stats, wcsph};
+use mazeflow::sim::physics::Physics;
 
 /// Spacing (m).
 const DX: f32 = 0.01;
@@ -22,23 +19,6 @@ const VISCOSITY: f32 = 50.0;
 const SETTLE: f32 = 2.0;
 /// Pressure samples per Laplace drop.
 const SAMPLES: u32 = 20;
-
-/// The lattice sites of a 1 m box for which `inside` (offset from the centre) holds, at rest,
-/// no gravity, WCSPH with `physics`.
-fn drop(inside: impl Fn(Vec2) -> bool, physics: Physics) -> Fluid {
-    let mut store = ParticleStore::default();
-    for j in 0..100 {
-        for i in 0..100 {
-            let p = Vec2::new(i as f32 + 0.5, j as f32 + 0.5) * DX;
-            if inside(p - Vec2::splat(0.5)) {
-                store.push(p, Vec2::ZERO);
-            }
-        }
-    }
-    let physics = Physics { solver: SolverKind::Wcsph, spacing: DX, gravity: Vec2::ZERO, ..physics };
-    let domain = Aabb { min: Vec2::ZERO, max: Vec2::ONE };
-    Fluid::new(&physics, WallSet::for_physics(domain, vec![], &physics), store)
-}
 
 fn centroid(fluid: &Fluid) -> Vec2 {
     stats::centroid(&fluid.store.pos).expect("the drop has particles")
@@ -74,8 +54,8 @@ fn list(name: &str, default: &[f32]) -> Vec<f32> {
 fn main() {
     println!("square drop, 0.3 m, dx = {DX} m, WCSPH defaults, viscosity 1 Pa·s: roundness every 0.1 s");
     for sigma in [0.0f32, 0.5, 2.0, 10.0, 50.0] {
-        let physics = Physics { viscosity: 1.0, surface_tension: sigma, ..Physics::default() };
-        let mut fluid = drop(|p| p.x.abs() < 0.15 && p.y.abs() < 0.15, physics);
+        let physics = Physics { spacing: DX, viscosity: 1.0, surface_tension: sigma, ..Physics::default() };
+        let mut fluid = free_drop(|p| p.x.abs() < 0.15 && p.y.abs() < 0.15, physics);
         let mut line = format!("σ = {sigma:>4} N/m:");
         for _ in 0..10 {
             fluid.step(0.1);
@@ -94,8 +74,8 @@ fn main() {
     );
     for radius in list("RADII", &[0.1, 0.15, 0.2]) {
         for sigma in list("SIGMAS", &[2.0, 10.0, 50.0]) {
-            let physics = Physics { viscosity, surface_tension: sigma, ..Physics::default() };
-            let mut fluid = drop(|p| p.length() < radius, physics);
+            let physics = Physics { spacing: DX, viscosity, surface_tension: sigma, ..Physics::default() };
+            let mut fluid = free_drop(|p| p.length() < radius, physics);
             fluid.step(settle);
             let (mut tait, mut virial) = (0.0, 0.0);
             for _ in 0..SAMPLES {

@@ -6,6 +6,7 @@
 use glam::Vec2;
 use mazeflow::sim::fluid::Fluid;
 use mazeflow::sim::fluid::particles::ParticleStore;
+use mazeflow::sim::fluid::tension::free_drop;
 use mazeflow::sim::fluid::{stats, wcsph};
 use mazeflow::sim::geom::Aabb;
 use mazeflow::sim::physics::{Physics, SolverKind};
@@ -14,26 +15,9 @@ use mazeflow::sim::walls::WallSet;
 /// Spacing (m): the issue's 0.3 m square is 30 × 30 particles.
 const DX: f32 = 0.01;
 
-/// The sites of a lattice of spacing dx filling the 1 m box for which `inside` (the offset from
-/// the box's centre) holds, at rest, no gravity, WCSPH at the default stiffness.
+/// [`free_drop`] at spacing dx and the default stiffness, with `viscosity` and σ.
 fn drop(inside: impl Fn(Vec2) -> bool, viscosity: f32, sigma: f32) -> Fluid {
-    drop_with(inside, Physics { viscosity, surface_tension: sigma, ..Physics::default() })
-}
-
-/// [`drop`] with the rest of `physics` as given.
-fn drop_with(inside: impl Fn(Vec2) -> bool, physics: Physics) -> Fluid {
-    let mut store = ParticleStore::default();
-    for j in 0..100 {
-        for i in 0..100 {
-            let p = Vec2::new(i as f32 + 0.5, j as f32 + 0.5) * DX;
-            if inside(p - Vec2::splat(0.5)) {
-                store.push(p, Vec2::ZERO);
-            }
-        }
-    }
-    let physics = Physics { solver: SolverKind::Wcsph, spacing: DX, gravity: Vec2::ZERO, ..physics };
-    let domain = Aabb { min: Vec2::ZERO, max: Vec2::ONE };
-    Fluid::new(&physics, WallSet::for_physics(domain, vec![], &physics), store)
+    free_drop(inside, Physics { spacing: DX, viscosity, surface_tension: sigma, ..Physics::default() })
 }
 
 /// A 0.3 m square of water (30 × 30 particles) with viscosity 1 Pa·s, as the issue tried it.
@@ -190,8 +174,9 @@ fn at_the_smallest_smoothing_ratio_the_square_still_pulls_itself_round() {
     // force pass then gathers apart. With circles shrunk to h/2 instead, the bulk's own holes
     // counted as outline, and the drop spread across the box (its farthest particle 0.47 m
     // from the centre).
-    let physics = Physics { viscosity: 1.0, surface_tension: 10.0, smoothing_ratio: 1.0, ..Physics::default() };
-    let mut fluid = drop_with(|p| p.x.abs() < 0.15 && p.y.abs() < 0.15, physics);
+    let physics =
+        Physics { spacing: DX, viscosity: 1.0, surface_tension: 10.0, smoothing_ratio: 1.0, ..Physics::default() };
+    let mut fluid = free_drop(|p| p.x.abs() < 0.15 && p.y.abs() < 0.15, physics);
     let n = fluid.store.len();
     fluid.step(1.0);
     let s = fluid.stats();
