@@ -1,7 +1,7 @@
 //! Surface tension as a line tension along the water's outline.
 //!
 //! The outline is the α-shape's: a pair closer than 2α is a surface edge on each side where a
-//! circle of radius α through both particles holds no other particle and no wall. Each such
+//! circle of radius α through both particles holds no other particle. Each such
 //! side pulls the two together with the force σ, whatever the edge's length, so the energy is
 //! σ times the outline's length. A string under a tension that does not depend on its stretch
 //! has a surface stress equal to its surface energy: a drop's pressure is then σ/R for any
@@ -17,8 +17,8 @@
 //! Walls take no part: the outline runs along a wall as it does along air, so water does not
 //! wet walls (a contact angle of 180°). Counting a wall as filling the circles, tried first,
 //! switched edges on and off as particles slid along it; each switch changes the energy with no
-//! force to pay for it, and at σ = 1000 N/m that pumped a splash up to 16 kJ/m of kinetic
-//! energy (`docs/measurements.md`).
+//! force to pay for it, and at σ = 1000 N/m that pumped a falling column up to 20 kJ/m of
+//! kinetic energy (`docs/measurements.md`).
 
 use super::Fluid;
 use super::particles::ParticleStore;
@@ -48,9 +48,9 @@ impl Outline {
 
     /// How many sides (0, 1 or 2) of the pair at `a` and `b` are outline: empty circles of
     /// radius α through both, with none of `others` (which hold every particle within 2α of
-    /// either end, the two themselves allowed) strictly inside. The
-    /// arithmetic runs from `a`, so callers pass the lower slot first and both ends of a pair
-    /// get the same answer to the last bit.
+    /// either end, the two themselves allowed) strictly inside. The arithmetic runs from `a`,
+    /// so callers pass the lower slot first and both ends of a pair get the same answer to the
+    /// last bit.
     #[inline]
     pub fn sides(&self, a: Vec2, b: Vec2, others: impl Iterator<Item = Vec2> + Clone) -> u32 {
         let r = b - a;
