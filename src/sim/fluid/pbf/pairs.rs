@@ -1,6 +1,8 @@
 //! PBF's neighbour pairs: the store sorted by the predicted positions' cells, per-chunk pair
-//! lists padded to whole lanes, and the density sums over them four pairs at a time (glam's
-//! `Vec4`, one SSE register).
+//! lists padded to whole lanes, each pair's kernel terms computed over a chunk's whole list, and
+//! the density sums over them four pairs at a time (glam's `Vec4`, one SSE register). Where the
+//! CPU has AVX-512, the search and the kernel terms run sixteen pairs at a time
+//! ([`avx512`]); the results are the same bits as the four-lane path's, which the browser runs.
 
 use super::Consts;
 use super::PbfReport;
@@ -40,6 +42,9 @@ pub(super) struct PairBlock {
     pub(super) rg: Vec<f32>,
     /// Per particle: the walls' terms at the predicted position.
     pub(super) boundary: Vec<BoundaryTerms>,
+    /// Per pair: the slot whose list the pair is in, padding included, so the kernel terms can
+    /// run over the chunk's whole list rather than one particle's three or four lane groups.
+    pub(super) owner: Vec<u32>,
     /// The search's copy of the last cell's candidates.
     pub(super) candidates: Candidates,
 }
@@ -51,8 +56,8 @@ pub(super) struct PairBlock {
 pub(super) struct Candidates {
     /// The cell the copy is of.
     pub(super) cell: Option<(usize, usize)>,
-    /// Slots, increasing (the grid's rows come in order), padded to whole lanes (the
-    /// padding's x is infinite, so never within h).
+    /// Slots, increasing (the grid's rows come in order), padded to whole groups of
+    /// [`FLAT_LANES`] (the padding's x is infinite, so never within h).
     pub(super) slot: Vec<u32>,
     /// Candidates without the padding.
     pub(super) real: usize,
@@ -62,10 +67,9 @@ pub(super) struct Candidates {
     pub(super) y: Vec<f32>,
 }
 
-/// The lane factors of a particle's last group when it has `k` real pairs, by k mod 4 (0: the
-/// last group is full).
-const REAL_LANES: [Vec4; 4] =
-    [Vec4::ONE, Vec4::new(1.0, 0.0, 0.0, 0.0), Vec4::new(1.0, 1.0, 0.0, 0.0), Vec4::new(1.0, 1.0, 1.0, 0.0)];
+/// The lane groups a chunk's flat pair list and a cell's candidates are padded to: AVX-512's
+/// sixteen, which the four-lane path's groups divide.
+const FLAT_LANES: usize = 16;
 
 /// For each 4-lane mask, its set lanes in order (then zeros): packs a lane group's hits with
 /// no branch on which lanes hit, which the search mispredicted once a group.
@@ -105,7 +109,7 @@ impl Candidates {
             self.y.extend(pos[range].iter().map(|p| p.y));
         }
         self.real = self.slot.len();
-        let lanes = self.real.next_multiple_of(4);
+        let lanes = self.real.next_multiple_of(FLAT_LANES);
         self.slot.resize(lanes, 0);
         self.x.resize(lanes, f32::INFINITY);
         self.y.resize(lanes, 0.0);
@@ -114,13 +118,29 @@ impl Candidates {
     /// Appends to `list` the candidates within `h2` of slot `i` at `xi`, `i` itself left out.
     #[inline(always)]
     pub(super) fn scan(&self, xi: Vec2, i: usize, h2: f32, list: &mut Vec<u32>) {
-        let (px, py, h2) = (Vec4::splat(xi.x), Vec4::splat(xi.y), Vec4::splat(h2));
         // Where `i` itself sits, to leave it out (usize::MAX: not a candidate).
         let own = self.slot[..self.real].binary_search(&(i as u32)).unwrap_or(usize::MAX);
         // Room for every candidate up front, cut back to the hits at the end: extending the
         // list by each group's hits checked its capacity every time.
-        let mut len = list.len();
+        let len = list.len();
         list.resize(len + self.slot.len(), 0);
+        #[cfg(target_arch = "x86_64")]
+        if avx512::available() {
+            // SAFETY: the CPU has AVX-512F, checked just above.
+            let len = unsafe { avx512::scan(self, xi, own, h2, list, len) };
+            list.truncate(len);
+            return;
+        }
+        let len = self.scan_in_fours(xi, own, h2, list, len);
+        list.truncate(len);
+    }
+
+    /// [`Candidates::scan`]'s sweep four candidates at a time: writes to `list`, from `len` on,
+    /// the slots of the candidates within `h2` of `xi` but the one at index `own`, and returns
+    /// the new length. `list` has room for every candidate past `len`.
+    #[inline(always)]
+    fn scan_in_fours(&self, xi: Vec2, own: usize, h2: f32, list: &mut [u32], mut len: usize) -> usize {
+        let (px, py, h2) = (Vec4::splat(xi.x), Vec4::splat(xi.y), Vec4::splat(h2));
         let groups = self.x.chunks_exact(4).zip(self.y.chunks_exact(4)).zip(self.slot.chunks_exact(4));
         for (g, ((x, y), s)) in groups.enumerate() {
             let dx = px - Vec4::from_slice(x);
@@ -138,7 +158,7 @@ impl Candidates {
             list[len..len + 4].copy_from_slice(&k);
             len += inside.count_ones() as usize;
         }
-        list.truncate(len);
+        len
     }
 }
 
@@ -157,53 +177,88 @@ impl PairBlock {
         Vec2::new(self.gx[p], self.gy[p])
     }
 
-    /// Caches the kernel terms of the chunk's `n`-th particle (slot `i`) with its neighbours at
-    /// `pos`, and returns its density sums. W is cached only when `W` and the lever only when
-    /// `LEVER`: between iterations nothing reads W, and after the last nothing reads the lever.
-    /// Without `GRAD` only W and the density are computed (no square root or division): after
-    /// the last iteration only vorticity reads the gradients, and the λ nothing reads.
+    /// Appends slot `i`'s pairs, `found` of them already at the end of `list`, as one particle's:
+    /// padded with `i` itself to a whole lane group, and owned by `i`.
+    fn close_particle(&mut self, i: usize, found: usize) {
+        let pairs = found.next_multiple_of(4);
+        self.list.resize(pairs, i as u32);
+        self.owner.resize(pairs, i as u32);
+        self.start.push(found as u32);
+    }
+
+    /// Pads the chunk's list to whole groups of [`FLAT_LANES`] (pairs of the last slot with
+    /// itself, which come out zero) and grows the caches to cover it.
+    fn close_chunk(&mut self) {
+        let last = self.owner.last().copied().unwrap_or(0);
+        let len = self.list.len().next_multiple_of(FLAT_LANES);
+        self.list.resize(len, last);
+        self.owner.resize(len, last);
+        // The pair caches only ever grow: every pass writes a pair's terms before any reads
+        // them, so what lies past this substep's pairs is never read, and zeroing it anew
+        // each substep was 1.5 % of a run.
+        if self.gx.len() < len {
+            for v in [&mut self.gx, &mut self.gy, &mut self.w, &mut self.rg] {
+                v.resize(len, 0.0);
+            }
+        }
+    }
+
+    /// Caches every pair's kernel terms at `pos` over the chunk's whole list: W always, the
+    /// gradient only when `GRAD` (after the last iteration only vorticity reads it) and the
+    /// lever only when `LEVER` (after the last iteration nothing reads it).
     #[inline(always)]
-    pub(super) fn evaluate<const W: bool, const LEVER: bool, const GRAD: bool>(
-        &mut self,
-        c: &Consts,
-        n: usize,
-        i: usize,
-        pos: &[Vec2],
-    ) -> DensitySums {
-        let xi = pos[i];
-        let mut sums = DensitySums::default();
-        let range = self.pairs(n);
-        // Groups before `full` are all real pairs; the last one may end in padding.
-        let real = self.start[n + 1] as usize - range.start;
-        let (full, tail) = (real / 4, REAL_LANES[real % 4]);
-        // Whole lane groups of each array, zipped, so no group needs a bounds check.
-        let groups = self.list[range.clone()].chunks_exact(4).zip(self.gx[range.clone()].chunks_exact_mut(4));
-        let groups = groups.zip(self.gy[range.clone()].chunks_exact_mut(4));
-        let groups = groups.zip(self.w[range.clone()].chunks_exact_mut(4).zip(self.rg[range].chunks_exact_mut(4)));
-        for (k, (((js, gx), gy), (w, rg))) in groups.enumerate() {
+    pub(super) fn terms<const LEVER: bool, const GRAD: bool>(&mut self, c: &Consts, pos: &[Vec2]) {
+        #[cfg(target_arch = "x86_64")]
+        if avx512::available() {
+            // SAFETY: the CPU has AVX-512F, checked just above.
+            return unsafe { avx512::terms::<LEVER, GRAD>(self, c, pos) };
+        }
+        self.terms_in_fours::<LEVER, GRAD>(c, pos);
+    }
+
+    /// [`PairBlock::terms`] four pairs at a time: every lane group belongs to one particle.
+    #[inline(always)]
+    fn terms_in_fours<const LEVER: bool, const GRAD: bool>(&mut self, c: &Consts, pos: &[Vec2]) {
+        let len = self.list.len();
+        let groups = self.list.chunks_exact(4).zip(self.owner.chunks_exact(4));
+        let groups = groups.zip(self.gx[..len].chunks_exact_mut(4).zip(self.gy[..len].chunks_exact_mut(4)));
+        let groups = groups.zip(self.w[..len].chunks_exact_mut(4).zip(self.rg[..len].chunks_exact_mut(4)));
+        for (((js, owner), (gx, gy)), (w, rg)) in groups {
+            let i = owner[0] as usize;
             let js = [js[0] as usize, js[1] as usize, js[2] as usize, js[3] as usize];
-            let (dx, dy) = offsets(xi, pos, js);
-            // Padding is only ever the tail of the last group, so its count comes from `real`
-            // with no compare per lane.
-            let lanes = if k < full { Vec4::ONE } else { tail };
+            let (dx, dy) = offsets(pos[i], pos, js);
+            // Padding is the particle itself, which no real pair is.
+            let real = |j: usize| if j == i { 0.0 } else { 1.0 };
+            let lanes = Vec4::new(real(js[0]), real(js[1]), real(js[2]), real(js[3]));
             if !GRAD {
-                let w_ij = PairTerms::poly6(c, dx * dx + dy * dy, lanes);
-                if W {
-                    w_ij.write_to_slice(w);
-                }
-                sums.w += w_ij;
+                PairTerms::poly6(c, dx * dx + dy * dy, lanes).write_to_slice(w);
                 continue;
             }
             let terms = PairTerms::new(c, i, js, lanes, dx, dy);
             terms.gx.write_to_slice(gx);
             terms.gy.write_to_slice(gy);
-            if W {
-                terms.w.write_to_slice(w);
-            }
+            terms.w.write_to_slice(w);
             if LEVER {
                 (dx * terms.gx + dy * terms.gy).write_to_slice(rg);
             }
-            sums.add(&terms);
+        }
+    }
+
+    /// The density sums of the chunk's `n`-th particle from the cached terms (without `GRAD`,
+    /// W's alone).
+    #[inline(always)]
+    pub(super) fn sums<const GRAD: bool>(&self, n: usize) -> DensitySums {
+        let mut sums = DensitySums::default();
+        let r = self.pairs(n);
+        if !GRAD {
+            for w in self.w[r].chunks_exact(4) {
+                sums.w += Vec4::from_slice(w);
+            }
+            return sums;
+        }
+        let groups = self.w[r.clone()].chunks_exact(4).zip(self.gx[r.clone()].chunks_exact(4));
+        for ((w, gx), gy) in groups.zip(self.gy[r].chunks_exact(4)) {
+            sums.add(&PairTerms { gx: Vec4::from_slice(gx), gy: Vec4::from_slice(gy), w: Vec4::from_slice(w) });
         }
         sums
     }
@@ -377,6 +432,7 @@ pub(super) fn search(
     blocks.resize_with(store.len().div_ceil(CHUNK), PairBlock::default);
     for b in blocks.iter_mut() {
         b.list.clear();
+        b.owner.clear();
         b.start.clear();
         b.start.push(0);
         b.boundary.clear();
@@ -389,27 +445,21 @@ pub(super) fn search(
         blocks,
         store,
         #[inline(always)]
-        |blk, n, i, pos| {
-            let xi = pos[i];
-            blk.boundary.push(walls.map_or_else(BoundaryTerms::default, |w| w.boundary_terms(xi, &c.kernels)));
-            blk.candidates.fill(grid, xi, pos);
-            blk.candidates.scan(xi, i, c.kernels.h2, &mut blk.list);
-            // The kernel terms in a second, dense sweep: in the search a third of the lanes would
-            // be outside h, and each pair three pushes.
-            let real = blk.list.len();
-            let pairs = real.next_multiple_of(4);
-            blk.list.resize(pairs, i as u32);
-            blk.start.push(real as u32);
-            // The pair caches only ever grow: every pass writes a pair's terms before any reads
-            // them, so what lies past this substep's pairs is never read, and zeroing it anew
-            // each substep was 1.5 % of a run.
-            if blk.gx.len() < pairs {
-                for v in [&mut blk.gx, &mut blk.gy, &mut blk.w, &mut blk.rg] {
-                    v.resize(pairs, 0.0);
-                }
+        |blk, slots, pos| {
+            for i in slots {
+                let xi = pos[i];
+                blk.boundary.push(walls.map_or_else(BoundaryTerms::default, |w| w.boundary_terms(xi, &c.kernels)));
+                blk.candidates.fill(grid, xi, pos);
+                blk.candidates.scan(xi, i, c.kernels.h2, &mut blk.list);
+                blk.close_particle(i, blk.list.len());
             }
-            blk.evaluate::<true, true, true>(c, n, i, pos)
+            // The kernel terms in a second, dense sweep: in the search a third of the lanes
+            // would be outside h, and each pair three pushes.
+            blk.close_chunk();
+            blk.terms::<true, true>(c, pos);
         },
+        #[inline(always)]
+        |blk, n| blk.sums::<true>(n),
     )
 }
 
@@ -427,15 +477,15 @@ pub(super) fn lambdas(
 ) -> PbfReport {
     let blocks = &mut scratch.blocks;
     match (last, gradients) {
-        (false, _) => evaluate_all::<false, true, true>(threads, params, c, blocks, store),
-        (true, true) => evaluate_all::<true, false, true>(threads, params, c, blocks, store),
-        (true, false) => evaluate_all::<true, false, false>(threads, params, c, blocks, store),
+        (false, _) => evaluate_all::<true, true>(threads, params, c, blocks, store),
+        (true, true) => evaluate_all::<false, true>(threads, params, c, blocks, store),
+        (true, false) => evaluate_all::<false, false>(threads, params, c, blocks, store),
     }
 }
 
-/// [`PairBlock::evaluate`] over every particle's pairs, through [`density_pass`]. The closure is
-/// `#[inline(always)]`, so the pair loop is built into the pass's AVX path.
-fn evaluate_all<const W: bool, const LEVER: bool, const GRAD: bool>(
+/// [`PairBlock::terms`] and [`PairBlock::sums`] over every chunk, through [`density_pass`]. The
+/// closures are `#[inline(always)]`, so the four-lane loops are built into the pass's AVX path.
+fn evaluate_all<const LEVER: bool, const GRAD: bool>(
     threads: Threads,
     params: &SphParams,
     c: &Consts,
@@ -449,20 +499,24 @@ fn evaluate_all<const W: bool, const LEVER: bool, const GRAD: bool>(
         blocks,
         store,
         #[inline(always)]
-        |blk, n, i, pos| blk.evaluate::<W, LEVER, GRAD>(c, n, i, pos),
+        |blk, _, pos| blk.terms::<LEVER, GRAD>(c, pos),
+        #[inline(always)]
+        |blk, n| blk.sums::<GRAD>(n),
     )
 }
 
-/// Runs `pairs` (block, index in the block, slot, positions → the particle's sums) for every
-/// particle, a block per task, and stores each particle's density and λ; returns the
-/// compressions. Each block runs through [`vex!`], so `pairs` should inline into it.
+/// Runs `terms` (block, its slots, positions) on every block, a block per task, then `sums`
+/// (block, index in the block → the particle's sums) for each of its particles, and stores each
+/// particle's density and λ; returns the compressions. Each block runs through [`vex!`], so
+/// both closures should inline into it.
 pub(super) fn density_pass(
     threads: Threads,
     params: &SphParams,
     c: &Consts,
     blocks: &mut [PairBlock],
     store: &mut ParticleStore,
-    pairs: impl Fn(&mut PairBlock, usize, usize, &[Vec2]) -> DensitySums + Sync,
+    terms: impl Fn(&mut PairBlock, Range<usize>, &[Vec2]) + Sync,
+    sums: impl Fn(&PairBlock, usize) -> DensitySums + Sync,
 ) -> PbfReport {
     let ParticleStore { pos, density, pressure, .. } = store;
     let pos = &pos[..];
@@ -470,10 +524,9 @@ pub(super) fn density_pass(
     let run = |(b, (blk, (density, lambda))): Task| -> (f64, f32) {
         vex!({
             let (mut sum, mut max) = (0.0f64, 0.0f32);
+            terms(blk, b * CHUNK..b * CHUNK + density.len(), pos);
             for n in 0..density.len() {
-                let i = b * CHUNK + n;
-                let sums = pairs(blk, n, i, pos);
-                let (rho, l, err) = sums.constraint(params, c, &blk.boundary[n]);
+                let (rho, l, err) = sums(blk, n).constraint(params, c, &blk.boundary[n]);
                 density[n] = rho;
                 lambda[n] = l;
                 sum += f64::from(err);
@@ -506,6 +559,160 @@ pub(super) fn density_pass(
     report
 }
 
+/// The search's scan and the kernel terms sixteen lanes wide, for CPUs with AVX-512F. Every lane
+/// does the four-lane path's IEEE operations in the same order, so the results are the same bits
+/// (`the_sixteen_lane_path_gives_the_four_lane_bits`). Gathers were slower than plain loads on
+/// the CPU measured, so each neighbour is loaded as one 64-bit (x, y) and the loads are split into
+/// x and y lanes, and a group's owners, which come in runs, are permuted out of one load of
+/// consecutive positions (`docs/measurements.md`, 2026-12-24).
+#[cfg(target_arch = "x86_64")]
+pub(super) mod avx512 {
+    use super::{Candidates, Consts, FLAT_LANES, PairBlock};
+    use crate::sim::fluid::kernels::COINCIDENT_FRACTION;
+    use glam::Vec2;
+    use std::arch::x86_64::*;
+
+    /// Whether the CPU has what this module's functions are built for (checked once and cached
+    /// by the standard library).
+    #[inline(always)]
+    pub(in crate::sim::fluid::pbf) fn available() -> bool {
+        std::arch::is_x86_feature_detected!("avx512f")
+    }
+
+    /// [`Candidates::scan`]'s sweep: writes to `list`, from `len` on, the slots of the
+    /// candidates within `h2` of `xi` but the one at index `own`, and returns the new length.
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512F ([`available`]).
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn scan(
+        c: &Candidates,
+        xi: Vec2,
+        own: usize,
+        h2: f32,
+        list: &mut [u32],
+        mut len: usize,
+    ) -> usize {
+        let lanes = c.slot.len();
+        assert!(
+            lanes.is_multiple_of(FLAT_LANES) && c.x.len() == lanes && c.y.len() == lanes,
+            "whole groups of candidates"
+        );
+        assert!(list.len() >= len + lanes, "room for every candidate");
+        let (px, py, h2) = (_mm512_set1_ps(xi.x), _mm512_set1_ps(xi.y), _mm512_set1_ps(h2));
+        for g in (0..lanes).step_by(FLAT_LANES) {
+            // SAFETY: g + 16 ≤ `lanes` (whole groups), and at most g hits come before this
+            // group, so its 16 stores end within the room asserted above.
+            unsafe {
+                let dx = _mm512_sub_ps(px, _mm512_loadu_ps(c.x.as_ptr().add(g)));
+                let dy = _mm512_sub_ps(py, _mm512_loadu_ps(c.y.as_ptr().add(g)));
+                let r2 = _mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy));
+                let mut inside = _mm512_cmplt_ps_mask(r2, h2);
+                if own / FLAT_LANES == g / FLAT_LANES {
+                    inside &= !(1 << (own % FLAT_LANES));
+                }
+                let slots = _mm512_loadu_si512(c.slot.as_ptr().add(g).cast());
+                // The hits packed to the front, in order; the lanes past them are overwritten
+                // by the next group's or cut off at the end.
+                _mm512_storeu_si512(list.as_mut_ptr().add(len).cast(), _mm512_maskz_compress_epi32(inside, slots));
+                len += inside.count_ones() as usize;
+            }
+        }
+        len
+    }
+
+    /// [`PairBlock::terms`], sixteen pairs at a time.
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512F ([`available`]).
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn terms<const LEVER: bool, const GRAD: bool>(blk: &mut PairBlock, c: &Consts, pos: &[Vec2]) {
+        let len = blk.list.len();
+        assert!(len.is_multiple_of(FLAT_LANES) && blk.owner.len() == len, "whole groups of pairs, each with its owner");
+        assert!(blk.gx.len() >= len && blk.gy.len() >= len && blk.w.len() >= len && blk.rg.len() >= len);
+        assert!(pos.len() <= i32::MAX as usize);
+        let k = &c.kernels;
+        let base = pos.as_ptr().cast::<f32>();
+        let (h, h2, poly6) = (_mm512_set1_ps(k.h), _mm512_set1_ps(k.h2), _mm512_set1_ps(k.poly6_factor()));
+        let (grad, near_r) = (_mm512_set1_ps(c.grad_factor), _mm512_set1_ps(COINCIDENT_FRACTION * k.h));
+        let (zero, one) = (_mm512_setzero_ps(), _mm512_set1_ps(1.0));
+        let slots = _mm512_set1_epi32(pos.len() as i32);
+        // Lane indices that take x (even) and y (odd) out of two registers of eight (x, y).
+        let xs = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
+        let ys = _mm512_add_epi32(xs, _mm512_set1_epi32(1));
+        for p in (0..len).step_by(FLAT_LANES) {
+            // SAFETY: p + 16 ≤ `len` ≤ every per-pair array's length (asserted above), and
+            // every slot read from `pos` is checked below to be below its length before it is
+            // read.
+            unsafe {
+                let js = _mm512_loadu_si512(blk.list.as_ptr().add(p).cast());
+                let is = _mm512_loadu_si512(blk.owner.as_ptr().add(p).cast());
+                let outside = _mm512_cmpge_epu32_mask(js, slots) | _mm512_cmpge_epu32_mask(is, slots);
+                assert!(outside == 0, "a pair names a slot past the store");
+                // Neighbours: each (x, y) as one 64-bit load, two to a 128-bit lane.
+                let at =
+                    |l: usize| base.add(2 * *blk.list.get_unchecked(p + l) as usize).cast::<i64>().read_unaligned();
+                let two = |l: usize| _mm_insert_epi64::<1>(_mm_cvtsi64_si128(at(l)), at(l + 1));
+                let eight = |l: usize| {
+                    let v = _mm512_castsi128_si512(two(l));
+                    let v = _mm512_inserti32x4::<1>(v, two(l + 2));
+                    let v = _mm512_inserti32x4::<2>(v, two(l + 4));
+                    _mm512_castsi512_ps(_mm512_inserti32x4::<3>(v, two(l + 6)))
+                };
+                let (lo, hi) = (eight(0), eight(8));
+                let (xj, yj) = (_mm512_permutex2var_ps(lo, xs, hi), _mm512_permutex2var_ps(lo, ys, hi));
+                // Owners: sixteen pairs belong to at most eight consecutive slots unless
+                // particles have under two pairs each; then they are gathered.
+                let first = *blk.owner.get_unchecked(p) as usize;
+                let rel = _mm512_sub_epi32(is, _mm512_set1_epi32(first as i32));
+                let (xi, yi) = if first + 8 <= pos.len() && _mm512_cmpgt_epu32_mask(rel, _mm512_set1_epi32(7)) == 0 {
+                    let run = _mm512_loadu_ps(base.add(2 * first));
+                    let ix = _mm512_slli_epi32::<1>(rel);
+                    (
+                        _mm512_permutexvar_ps(ix, run),
+                        _mm512_permutexvar_ps(_mm512_add_epi32(ix, _mm512_set1_epi32(1)), run),
+                    )
+                } else {
+                    (_mm512_i32gather_ps::<8>(is, base), _mm512_i32gather_ps::<8>(is, base.add(1)))
+                };
+                // Padding is the particle itself, which no real pair is.
+                let real = _mm512_cmpneq_epi32_mask(js, is);
+                let lanes = _mm512_maskz_mov_ps(real, one);
+                let (dx, dy) = (_mm512_sub_ps(xi, xj), _mm512_sub_ps(yi, yj));
+                // PairTerms::poly6 and PairTerms::new, operation for operation.
+                let r2 = _mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy));
+                let d = _mm512_max_ps(_mm512_sub_ps(h2, r2), zero);
+                let w = _mm512_mul_ps(_mm512_mul_ps(_mm512_mul_ps(_mm512_mul_ps(poly6, d), d), d), lanes);
+                _mm512_storeu_ps(blk.w.as_mut_ptr().add(p), w);
+                if !GRAD {
+                    continue;
+                }
+                let r = _mm512_sqrt_ps(r2);
+                let near = _mm512_cmple_ps_mask(r, near_r);
+                let e = _mm512_max_ps(_mm512_sub_ps(h, r), zero);
+                let f = _mm512_maskz_mov_ps(!near, _mm512_div_ps(_mm512_mul_ps(_mm512_mul_ps(grad, e), e), r));
+                let (mut gx, mut gy) = (_mm512_mul_ps(dx, f), _mm512_mul_ps(dy, f));
+                _mm512_storeu_ps(blk.gx.as_mut_ptr().add(p), gx);
+                _mm512_storeu_ps(blk.gy.as_mut_ptr().add(p), gy);
+                let coincident = near & real;
+                if coincident != 0 {
+                    // As the four-lane path does: the gradient's finite limit, opposite ways.
+                    for l in (0..FLAT_LANES).filter(|l| coincident & (1 << l) != 0) {
+                        let (i, j) = (blk.owner[p + l], blk.list[p + l]);
+                        let g = k.spiky_grad_limit(if i < j { -Vec2::X } else { Vec2::X }) * c.volume;
+                        (blk.gx[p + l], blk.gy[p + l]) = (g.x, g.y);
+                    }
+                    (gx, gy) = (_mm512_loadu_ps(blk.gx.as_ptr().add(p)), _mm512_loadu_ps(blk.gy.as_ptr().add(p)));
+                }
+                if LEVER {
+                    let lever = _mm512_add_ps(_mm512_mul_ps(dx, gx), _mm512_mul_ps(dy, gy));
+                    _mm512_storeu_ps(blk.rg.as_mut_ptr().add(p), lever);
+                }
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::{Consts, PbfParams};
@@ -516,14 +723,11 @@ mod tests {
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
-    #[test]
-    fn the_search_finds_exactly_the_pairs_within_h_and_their_density() {
-        // A uniform cloud, a clump, coincident twins and a point outside the grid: the lane
-        // packing, the padding and leaving each particle out of its own list are checked
-        // against brute force, and the density against a plain sum.
+    /// A uniform cloud, a clump, coincident twins and a point outside the grid, searched.
+    fn searched_cloud() -> (SphParams, Consts, PbfScratch, ParticleStore) {
         let physics = Physics { spacing: 0.02, ..builtin("dam-break").unwrap().physics };
         let params = physics.sph_params();
-        let (h, h2) = (params.h, params.h * params.h);
+        let h = params.h;
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         let mut store = ParticleStore::default();
         for _ in 0..1500 {
@@ -540,6 +744,15 @@ mod tests {
         let mut scratch = PbfScratch { vel0: store.vel.clone(), ..Default::default() };
         scratch.sort_predicted(&grid, &mut store);
         search(Threads::Rayon, &params, &c, None, &mut scratch, &mut store);
+        (params, c, scratch, store)
+    }
+
+    #[test]
+    fn the_search_finds_exactly_the_pairs_within_h_and_their_density() {
+        // The lane packing, the padding and leaving each particle out of its own list are
+        // checked against brute force, and the density against a plain sum.
+        let (params, c, scratch, store) = searched_cloud();
+        let h2 = params.h * params.h;
         let pos = &store.pos;
         for i in 0..pos.len() {
             let blk = &scratch.blocks[i / CHUNK];
@@ -565,6 +778,65 @@ mod tests {
             let sum: f32 = brute.iter().map(|&j| c.kernels.poly6((pos[i] - pos[j]).length_squared())).sum();
             let rho = params.mass * (c.kernels.poly6(0.0) + sum);
             assert!((store.density[i] - rho).abs() <= 1e-4 * rho, "particle {i}: ρ {} against {rho}", store.density[i]);
+        }
+    }
+
+    /// The bits of a block's per-pair caches.
+    fn cache_bits(blk: &PairBlock) -> Vec<[u32; 4]> {
+        (0..blk.list.len()).map(|p| [blk.gx[p], blk.gy[p], blk.w[p], blk.rg[p]].map(f32::to_bits)).collect()
+    }
+
+    #[test]
+    fn the_sixteen_lane_path_gives_the_four_lane_bits() {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if !avx512::available() {
+                println!("this CPU has no AVX-512F: only the four-lane path runs here");
+                return;
+            }
+            let (params, c, scratch, store) = searched_cloud();
+            let pos = &store.pos;
+            // Beside the cloud's blocks (coincident twins, padding), one made by hand whose
+            // sixteen-pair groups span more than eight owners, so their positions are gathered.
+            let mut rng = ChaCha8Rng::seed_from_u64(5);
+            let mut sparse = PairBlock::default();
+            for owner in [3, 20, 41, 60, 150, pos.len() - 1] {
+                for _ in 0..3 {
+                    sparse.list.push(rng.random_range(0..pos.len() as u32));
+                }
+                sparse.close_particle(owner, sparse.list.len());
+            }
+            sparse.close_chunk();
+            type Fours = fn(&mut PairBlock, &Consts, &[Vec2]);
+            type Sixteens = unsafe fn(&mut PairBlock, &Consts, &[Vec2]);
+            let variants: [(&str, Fours, Sixteens); 3] = [
+                ("with the lever", PairBlock::terms_in_fours::<true, true>, avx512::terms::<true, true>),
+                ("gradients", PairBlock::terms_in_fours::<false, true>, avx512::terms::<false, true>),
+                ("W alone", PairBlock::terms_in_fours::<false, false>, avx512::terms::<false, false>),
+            ];
+            for (b, blk) in scratch.blocks.iter().chain([&sparse]).enumerate() {
+                for (what, fours, sixteens) in variants {
+                    let (mut a, mut b16) = (blk.clone(), blk.clone());
+                    fours(&mut a, &c, pos);
+                    // SAFETY: the CPU has AVX-512F, checked above.
+                    unsafe { sixteens(&mut b16, &c, pos) };
+                    assert_eq!(cache_bits(&a), cache_bits(&b16), "block {b}, terms {what}");
+                }
+            }
+            // The scan, particle by particle, from every cell's candidates.
+            let mut grid = SpatialHash::new(Aabb { min: Vec2::ZERO, max: Vec2::ONE }, params.h);
+            grid.build(pos);
+            let mut candidates = Candidates::default();
+            for (i, &xi) in pos.iter().enumerate() {
+                candidates.fill(&grid, xi, pos);
+                let own = candidates.slot[..candidates.real].binary_search(&(i as u32)).unwrap_or(usize::MAX);
+                let room = candidates.slot.len() + 3;
+                let (mut a, mut b) = (vec![7; room], vec![7; room]);
+                let na = candidates.scan_in_fours(xi, own, params.h * params.h, &mut a, 3);
+                // SAFETY: the CPU has AVX-512F, checked above.
+                let nb = unsafe { avx512::scan(&candidates, xi, own, params.h * params.h, &mut b, 3) };
+                assert_eq!(a[..na], b[..nb], "particle {i}");
+            }
         }
     }
 }
