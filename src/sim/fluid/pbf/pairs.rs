@@ -177,9 +177,10 @@ impl PairBlock {
         Vec2::new(self.gx[p], self.gy[p])
     }
 
-    /// Appends slot `i`'s pairs, `found` of them already at the end of `list`, as one particle's:
-    /// padded with `i` itself to a whole lane group, and owned by `i`.
-    fn close_particle(&mut self, i: usize, found: usize) {
+    /// Ends slot `i`'s pairs, the list's newest: records where they end, pads them with `i`
+    /// itself to a whole lane group and marks them all owned by `i`.
+    fn close_particle(&mut self, i: usize) {
+        let found = self.list.len();
         let pairs = found.next_multiple_of(4);
         self.list.resize(pairs, i as u32);
         self.owner.resize(pairs, i as u32);
@@ -451,7 +452,7 @@ pub(super) fn search(
                 blk.boundary.push(walls.map_or_else(BoundaryTerms::default, |w| w.boundary_terms(xi, &c.kernels)));
                 blk.candidates.fill(grid, xi, pos);
                 blk.candidates.scan(xi, i, c.kernels.h2, &mut blk.list);
-                blk.close_particle(i, blk.list.len());
+                blk.close_particle(i);
             }
             // The kernel terms in a second, dense sweep: in the search a third of the lanes
             // would be outside h, and each pair three pushes.
@@ -804,7 +805,7 @@ mod tests {
                 for _ in 0..3 {
                     sparse.list.push(rng.random_range(0..pos.len() as u32));
                 }
-                sparse.close_particle(owner, sparse.list.len());
+                sparse.close_particle(owner);
             }
             sparse.close_chunk();
             type Fours = fn(&mut PairBlock, &Consts, &[Vec2]);
