@@ -344,16 +344,21 @@ impl PairTerms {
         let (mut gx, mut gy) = (dx * f, dy * f);
         let valid = lanes.cmpgt(Vec4::ZERO);
         if (near & valid).any() {
-            // Coincident particles have no direction: push them apart along the spiky
-            // gradient's finite limit, oppositely for the two, as WCSPH does.
             for (l, &j) in js.iter().enumerate() {
                 if near.test(l) && valid.test(l) {
-                    let g = k.spiky_grad_limit(if i < j { -Vec2::X } else { Vec2::X }) * c.volume;
+                    let g = Self::coincident(c, i, j);
                     (gx[l], gy[l]) = (g.x, g.y);
                 }
             }
         }
         Self { gx, gy, w }
+    }
+
+    /// (m/ρ₀)∇W_ij of slots `i` and `j` at the same place. Coincident particles have no
+    /// direction: they are pushed apart along the spiky gradient's finite limit, oppositely
+    /// for the two, as WCSPH does.
+    pub(super) fn coincident(c: &Consts, i: usize, j: usize) -> Vec2 {
+        c.kernels.spiky_grad_limit(if i < j { -Vec2::X } else { Vec2::X }) * c.volume
     }
 
     /// W (poly6) at squared distances `r2`, times `lanes`. Padding sits at r = 0, where W is
@@ -568,7 +573,7 @@ pub(super) fn density_pass(
 /// consecutive positions (`docs/measurements.md`, 2026-12-24).
 #[cfg(target_arch = "x86_64")]
 pub(super) mod avx512 {
-    use super::{Candidates, Consts, FLAT_LANES, PairBlock};
+    use super::{Candidates, Consts, FLAT_LANES, PairBlock, PairTerms};
     use crate::sim::fluid::kernels::COINCIDENT_FRACTION;
     use glam::Vec2;
     use std::arch::x86_64::*;
@@ -697,10 +702,9 @@ pub(super) mod avx512 {
                 _mm512_storeu_ps(blk.gy.as_mut_ptr().add(p), gy);
                 let coincident = near & real;
                 if coincident != 0 {
-                    // As the four-lane path does: the gradient's finite limit, opposite ways.
                     for l in (0..FLAT_LANES).filter(|l| coincident & (1 << l) != 0) {
-                        let (i, j) = (blk.owner[p + l], blk.list[p + l]);
-                        let g = k.spiky_grad_limit(if i < j { -Vec2::X } else { Vec2::X }) * c.volume;
+                        let (i, j) = (blk.owner[p + l] as usize, blk.list[p + l] as usize);
+                        let g = PairTerms::coincident(c, i, j);
                         (blk.gx[p + l], blk.gy[p + l]) = (g.x, g.y);
                     }
                     (gx, gy) = (_mm512_loadu_ps(blk.gx.as_ptr().add(p)), _mm512_loadu_ps(blk.gy.as_ptr().add(p)));
