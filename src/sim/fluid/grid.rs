@@ -37,8 +37,11 @@ pub struct SpatialHash {
 pub fn clamped_cell(p: Vec2, origin: Vec2, inv_cell: f32, cells: (usize, usize)) -> (usize, usize) {
     let q = (p - origin) * inv_cell;
     // Truncation is floor at q ≥ 0, and `max` sends negatives and NaN to 0 first (no libm floor
-    // call: 2 % of a PBF run); `as usize` saturates +inf to usize::MAX.
-    ((q.x.max(0.0) as usize).min(cells.0 - 1), (q.y.max(0.0) as usize).min(cells.1 - 1))
+    // call: 2 % of a PBF run). Clamped to the last cell as a float first, the conversions are
+    // 32-bit ones, a few instructions where `as usize`'s 64-bit saturation took a dozen; grids
+    // have far fewer than 2²⁴ cells a side (`MAX_CELLS`), so every cell index is a float exactly.
+    let last = |n: usize| (n.max(1) - 1) as u32 as f32;
+    (q.x.max(0.0).min(last(cells.0)) as u32 as usize, q.y.max(0.0).min(last(cells.1)) as u32 as usize)
 }
 
 impl SpatialHash {

@@ -49,21 +49,29 @@ pub(super) struct PairBlock {
     pub(super) candidates: Candidates,
 }
 
-/// The particles of one cell's 3×3 neighbourhood, copied out once for every particle of the
-/// cell (sorted by cell, they come in runs) as whole lanes of x and y: the search then reads
-/// plain vectors instead of gathering four positions per lane group.
+/// The particles of one cell's 3×3 neighbourhood, found once for every particle of the cell
+/// (sorted by cell, they come in runs): the slot runs, one per grid row, which the sixteen-lane
+/// scan reads in place, and for the four-lane scan a copy of them as whole lanes of x and y, so
+/// it reads plain vectors instead of gathering four positions per lane group.
 #[derive(Clone, Debug, Default)]
 pub(super) struct Candidates {
-    /// The cell the copy is of.
+    /// The cell the runs are of.
     pub(super) cell: Option<(usize, usize)>,
-    /// Slots, increasing (the grid's rows come in order), padded to whole groups of
-    /// [`FLAT_LANES`] (the padding's x is infinite, so never within h).
+    /// The neighbourhood's slot runs, in order: the grid's rows, each a run of consecutive
+    /// slots.
+    pub(super) runs: Vec<Range<usize>>,
+    /// The copy's slots, increasing, padded to whole groups of [`FLAT_LANES`] (the padding's x
+    /// is infinite, so never within h).
     pub(super) slot: Vec<u32>,
-    /// Candidates without the padding.
+    /// Candidates in the copy without the padding.
     pub(super) real: usize,
-    /// x of each candidate (m).
+    /// The copy's index of slot 0's place in the run holding the cell: a particle of the cell
+    /// in slot `i` is candidate `i + own_base` (wrapping), since the cell's slots are
+    /// consecutive within one run.
+    pub(super) own_base: usize,
+    /// x of each candidate in the copy (m).
     pub(super) x: Vec<f32>,
-    /// y of each candidate (m).
+    /// y of each candidate in the copy (m).
     pub(super) y: Vec<f32>,
 }
 
@@ -91,22 +99,40 @@ pub(super) const PACK: [[u8; 4]; 16] = {
 };
 
 impl Candidates {
-    /// Copies out the neighbourhood of the cell holding `xi`, unless it is the one held.
+    /// Finds the neighbourhood of the cell holding `xi`, the position of slot `i`, unless it
+    /// is the one held, and copies it out for the four-lane scan where that is the one to run.
     #[inline(always)]
-    pub(super) fn fill(&mut self, grid: &SpatialHash, xi: Vec2, pos: &[Vec2]) {
+    pub(super) fn fill(&mut self, grid: &SpatialHash, xi: Vec2, i: usize, pos: &[Vec2]) {
         let cell = grid.cell_coords(xi);
         if self.cell == Some(cell) {
             return;
         }
         self.cell = Some(cell);
+        self.runs.clear();
+        self.runs.extend(grid.neighbor_ranges(xi));
+        // The sixteen-lane scan reads the runs in place, and copying them cost it more than its
+        // own tests (`docs/measurements.md`, 2026-12-24, later).
+        #[cfg(target_arch = "x86_64")]
+        if avx512::available() {
+            return;
+        }
+        self.copy(i, pos);
+    }
+
+    /// Copies the runs' slots and positions out as whole lanes, for the four-lane scan.
+    #[inline(always)]
+    fn copy(&mut self, i: usize, pos: &[Vec2]) {
         self.slot.clear();
         self.x.clear();
         self.y.clear();
-        for range in grid.neighbor_ranges(xi) {
+        for range in &self.runs {
+            if range.contains(&i) {
+                self.own_base = self.slot.len().wrapping_sub(range.start);
+            }
             // Whole runs at once: a push per candidate and array cost a capacity check each.
             self.slot.extend(range.clone().map(|s| s as u32));
             self.x.extend(pos[range.clone()].iter().map(|p| p.x));
-            self.y.extend(pos[range].iter().map(|p| p.y));
+            self.y.extend(pos[range.clone()].iter().map(|p| p.y));
         }
         self.real = self.slot.len();
         let lanes = self.real.next_multiple_of(FLAT_LANES);
@@ -115,23 +141,37 @@ impl Candidates {
         self.y.resize(lanes, 0.0);
     }
 
-    /// Appends to `list` the candidates within `h2` of slot `i` at `xi`, `i` itself left out.
+    /// Where slot `i` sits in the copy (usize::MAX: not a candidate). Sorted by the grid's
+    /// cells, it is where `copy` found the cell's run; the search is the fallback for slots not
+    /// in cell order.
     #[inline(always)]
-    pub(super) fn scan(&self, xi: Vec2, i: usize, h2: f32, list: &mut Vec<u32>) {
-        // Where `i` itself sits, to leave it out (usize::MAX: not a candidate).
-        let own = self.slot[..self.real].binary_search(&(i as u32)).unwrap_or(usize::MAX);
+    fn own(&self, i: usize) -> usize {
+        let at = i.wrapping_add(self.own_base);
+        if self.slot[..self.real].get(at) == Some(&(i as u32)) {
+            at
+        } else {
+            self.slot[..self.real].binary_search(&(i as u32)).unwrap_or(usize::MAX)
+        }
+    }
+
+    /// Appends to `list` the candidates within `h2` of slot `i` at `xi`, `i` itself left out;
+    /// the sixteen-lane path appends `i` to `owner` for each of them on the way, which
+    /// [`PairBlock::close_particle`] does otherwise.
+    #[inline(always)]
+    pub(super) fn scan(&self, xi: Vec2, i: usize, h2: f32, pos: &[Vec2], list: &mut Vec<u32>, owner: &mut Vec<u32>) {
+        #[cfg(target_arch = "x86_64")]
+        if avx512::available() {
+            // SAFETY: the CPU has AVX-512F, checked just above.
+            unsafe { avx512::scan(&self.runs, pos, xi, i, h2, list, owner) };
+            return;
+        }
+        // The four-lane scan reads `fill`'s copy, and `close_particle` marks the owners.
+        let _ = (pos, owner);
         // Room for every candidate up front, cut back to the hits at the end: extending the
         // list by each group's hits checked its capacity every time.
         let len = list.len();
         list.resize(len + self.slot.len(), 0);
-        #[cfg(target_arch = "x86_64")]
-        if avx512::available() {
-            // SAFETY: the CPU has AVX-512F, checked just above.
-            let len = unsafe { avx512::scan(self, xi, own, h2, list, len) };
-            list.truncate(len);
-            return;
-        }
-        let len = self.scan_in_fours(xi, own, h2, list, len);
+        let len = self.scan_in_fours(xi, self.own(i), h2, list, len);
         list.truncate(len);
     }
 
@@ -455,8 +495,8 @@ pub(super) fn search(
             for i in slots {
                 let xi = pos[i];
                 blk.boundary.push(walls.map_or_else(BoundaryTerms::default, |w| w.boundary_terms(xi, &c.kernels)));
-                blk.candidates.fill(grid, xi, pos);
-                blk.candidates.scan(xi, i, c.kernels.h2, &mut blk.list);
+                blk.candidates.fill(grid, xi, i, pos);
+                blk.candidates.scan(xi, i, c.kernels.h2, pos, &mut blk.list, &mut blk.owner);
                 blk.close_particle(i);
             }
             // The kernel terms in a second, dense sweep: in the search a third of the lanes
@@ -573,10 +613,11 @@ pub(super) fn density_pass(
 /// consecutive positions (`docs/measurements.md`, 2026-12-24).
 #[cfg(target_arch = "x86_64")]
 pub(super) mod avx512 {
-    use super::{Candidates, Consts, FLAT_LANES, PairBlock, PairTerms};
+    use super::{Consts, FLAT_LANES, PairBlock, PairTerms};
     use crate::sim::fluid::kernels::COINCIDENT_FRACTION;
     use glam::Vec2;
     use std::arch::x86_64::*;
+    use std::ops::Range;
 
     /// Whether the CPU has what this module's functions are built for (checked once and cached
     /// by the standard library).
@@ -585,46 +626,77 @@ pub(super) mod avx512 {
         std::arch::is_x86_feature_detected!("avx512f")
     }
 
-    /// [`Candidates::scan`]'s sweep: writes to `list`, from `len` on, the slots of the
-    /// candidates within `h2` of `xi` but the one at index `own`, and returns the new length.
+    /// The lanes [`scan`] may write past the list's end: whole groups of each run.
+    pub(super) fn room(runs: &[Range<usize>]) -> usize {
+        runs.iter().map(|r| r.len().next_multiple_of(FLAT_LANES)).sum()
+    }
+
+    /// [`Candidates::scan`]'s sweep over the runs in place, sixteen slots at a time (the
+    /// four-lane scan's operations, in the same order, so the same pairs in the same order):
+    /// appends to `list` the slots within `h2` of `xi` but `own`, and `own` to `owner` for each
+    /// (the two are as long on entry). Written straight into spare capacity: zeroing the room
+    /// first, to cut most of it off after, was a memset per particle.
     ///
     /// # Safety
     /// The CPU must have AVX-512F ([`available`]).
     #[target_feature(enable = "avx512f")]
     pub(super) unsafe fn scan(
-        c: &Candidates,
+        runs: &[Range<usize>],
+        pos: &[Vec2],
         xi: Vec2,
         own: usize,
         h2: f32,
-        list: &mut [u32],
-        mut len: usize,
-    ) -> usize {
-        let lanes = c.slot.len();
-        assert!(
-            lanes.is_multiple_of(FLAT_LANES) && c.x.len() == lanes && c.y.len() == lanes,
-            "whole groups of candidates"
-        );
-        assert!(list.len() >= len + lanes, "room for every candidate");
+        list: &mut Vec<u32>,
+        owner: &mut Vec<u32>,
+    ) {
+        let mut len = list.len();
+        assert!(owner.len() == len, "an owner for every pair");
+        assert!(runs.iter().all(|r| r.end <= pos.len()) && pos.len() <= i32::MAX as usize, "runs within the store");
+        let room = room(runs);
+        list.reserve(room);
+        owner.reserve(room);
+        let (out, owners) = (list.as_mut_ptr(), owner.as_mut_ptr());
+        let base = pos.as_ptr().cast::<f32>();
         let (px, py, h2) = (_mm512_set1_ps(xi.x), _mm512_set1_ps(xi.y), _mm512_set1_ps(h2));
-        for g in (0..lanes).step_by(FLAT_LANES) {
-            // SAFETY: g + 16 ≤ `lanes` (whole groups), and at most g hits come before this
-            // group, so its 16 stores end within the room asserted above.
-            unsafe {
-                let dx = _mm512_sub_ps(px, _mm512_loadu_ps(c.x.as_ptr().add(g)));
-                let dy = _mm512_sub_ps(py, _mm512_loadu_ps(c.y.as_ptr().add(g)));
-                let r2 = _mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy));
-                let mut inside = _mm512_cmplt_ps_mask(r2, h2);
-                if own / FLAT_LANES == g / FLAT_LANES {
-                    inside &= !(1 << (own % FLAT_LANES));
+        // Lane indices that take x (even) and y (odd) out of two registers of eight (x, y).
+        let xs = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
+        let ys = _mm512_add_epi32(xs, _mm512_set1_epi32(1));
+        let iota = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+        let owns = _mm512_set1_epi32(own as i32);
+        // The first `n` of 16 lanes.
+        let first = |n: usize| if n >= 16 { u16::MAX } else { (1u16 << n) - 1 };
+        for r in runs {
+            for s in r.clone().step_by(FLAT_LANES) {
+                let n = (r.end - s).min(FLAT_LANES);
+                // SAFETY: a masked load reads only its set lanes, here the 2n floats of slots
+                // s..s + n < `pos.len()` (asserted above), so the address past them is formed
+                // with `wrapping_add` and never read. At most the groups so far hits come after
+                // the entry length, so this group's 16 stores end within the room reserved.
+                unsafe {
+                    let lo = _mm512_maskz_loadu_ps(first(2 * n), base.wrapping_add(2 * s));
+                    let hi = _mm512_maskz_loadu_ps(first((2 * n).saturating_sub(16)), base.wrapping_add(2 * s + 16));
+                    let dx = _mm512_sub_ps(px, _mm512_permutex2var_ps(lo, xs, hi));
+                    let dy = _mm512_sub_ps(py, _mm512_permutex2var_ps(lo, ys, hi));
+                    let r2 = _mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy));
+                    let mut inside = _mm512_mask_cmplt_ps_mask(first(n), r2, h2);
+                    if (s..s + n).contains(&own) {
+                        inside &= !(1 << (own - s));
+                    }
+                    let slots = _mm512_add_epi32(_mm512_set1_epi32(s as i32), iota);
+                    // The hits packed to the front, in order; the lanes past them are
+                    // overwritten by the next group's or left past the length.
+                    _mm512_storeu_si512(out.add(len).cast(), _mm512_maskz_compress_epi32(inside, slots));
+                    _mm512_storeu_si512(owners.add(len).cast(), owns);
+                    len += inside.count_ones() as usize;
                 }
-                let slots = _mm512_loadu_si512(c.slot.as_ptr().add(g).cast());
-                // The hits packed to the front, in order; the lanes past them are overwritten
-                // by the next group's or cut off at the end.
-                _mm512_storeu_si512(list.as_mut_ptr().add(len).cast(), _mm512_maskz_compress_epi32(inside, slots));
-                len += inside.count_ones() as usize;
             }
         }
-        len
+        // SAFETY: within the capacity reserved, and every element up to `len` was stored above
+        // or was there on entry.
+        unsafe {
+            list.set_len(len);
+            owner.set_len(len);
+        }
     }
 
     /// [`PairBlock::terms`], sixteen pairs at a time.
@@ -833,14 +905,18 @@ mod tests {
             grid.build(pos);
             let mut candidates = Candidates::default();
             for (i, &xi) in pos.iter().enumerate() {
-                candidates.fill(&grid, xi, pos);
-                let own = candidates.slot[..candidates.real].binary_search(&(i as u32)).unwrap_or(usize::MAX);
-                let room = candidates.slot.len() + 3;
-                let (mut a, mut b) = (vec![7; room], vec![7; room]);
+                candidates.fill(&grid, xi, i, pos);
+                candidates.copy(i, pos);
+                // Found from where the cell's run starts, not by the fallback's search.
+                let own = candidates.own(i);
+                assert_eq!(candidates.slot.get(i.wrapping_add(candidates.own_base)), Some(&(i as u32)), "particle {i}");
+                let mut a = vec![7; candidates.slot.len() + 3];
                 let na = candidates.scan_in_fours(xi, own, params.h * params.h, &mut a, 3);
+                let (mut b, mut owners) = (vec![7; 3], vec![9; 3]);
                 // SAFETY: the CPU has AVX-512F, checked above.
-                let nb = unsafe { avx512::scan(&candidates, xi, own, params.h * params.h, &mut b, 3) };
-                assert_eq!(a[..na], b[..nb], "particle {i}");
+                unsafe { avx512::scan(&candidates.runs, pos, xi, i, params.h * params.h, &mut b, &mut owners) };
+                assert_eq!(a[..na], b, "particle {i}");
+                assert!(owners.len() == b.len() && owners[3..].iter().all(|&o| o == i as u32), "particle {i}");
             }
         }
     }
