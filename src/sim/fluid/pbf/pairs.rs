@@ -60,8 +60,8 @@ pub(super) struct Candidates {
     /// The neighbourhood's slot runs, in order: the grid's rows, each a run of consecutive
     /// slots.
     pub(super) runs: Vec<Range<usize>>,
-    /// The copy's slots, increasing, padded to whole groups of [`FLAT_LANES`] (the padding's x
-    /// is infinite, so never within h).
+    /// The copy's slots, increasing, padded to whole groups of four, the four-lane scan's (the
+    /// padding's x is infinite, so never within h).
     pub(super) slot: Vec<u32>,
     /// Candidates in the copy without the padding.
     pub(super) real: usize,
@@ -75,8 +75,8 @@ pub(super) struct Candidates {
     pub(super) y: Vec<f32>,
 }
 
-/// The lane groups a chunk's flat pair list and a cell's candidates are padded to: AVX-512's
-/// sixteen, which the four-lane path's groups divide.
+/// The lane groups a chunk's flat pair list is padded to: AVX-512's sixteen, which the
+/// four-lane path's groups divide.
 const FLAT_LANES: usize = 16;
 
 /// For each 4-lane mask, its set lanes in order (then zeros): packs a lane group's hits with
@@ -135,7 +135,7 @@ impl Candidates {
             self.y.extend(pos[range.clone()].iter().map(|p| p.y));
         }
         self.real = self.slot.len();
-        let lanes = self.real.next_multiple_of(FLAT_LANES);
+        let lanes = self.real.next_multiple_of(4);
         self.slot.resize(lanes, 0);
         self.x.resize(lanes, f32::INFINITY);
         self.y.resize(lanes, 0.0);
@@ -627,8 +627,18 @@ pub(super) mod avx512 {
     }
 
     /// The lanes [`scan`] may write past the list's end: whole groups of each run.
-    pub(super) fn room(runs: &[Range<usize>]) -> usize {
+    fn room(runs: &[Range<usize>]) -> usize {
         runs.iter().map(|r| r.len().next_multiple_of(FLAT_LANES)).sum()
+    }
+
+    /// The x and y lanes of sixteen (x, y) pairs held as two registers of eight.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    fn split_xy(lo: __m512, hi: __m512) -> (__m512, __m512) {
+        // Lane indices that take x (even) and y (odd) out of the two.
+        let xs = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
+        let ys = _mm512_add_epi32(xs, _mm512_set1_epi32(1));
+        (_mm512_permutex2var_ps(lo, xs, hi), _mm512_permutex2var_ps(lo, ys, hi))
     }
 
     /// [`Candidates::scan`]'s sweep over the runs in place, sixteen slots at a time (the
@@ -658,9 +668,6 @@ pub(super) mod avx512 {
         let (out, owners) = (list.as_mut_ptr(), owner.as_mut_ptr());
         let base = pos.as_ptr().cast::<f32>();
         let (px, py, h2) = (_mm512_set1_ps(xi.x), _mm512_set1_ps(xi.y), _mm512_set1_ps(h2));
-        // Lane indices that take x (even) and y (odd) out of two registers of eight (x, y).
-        let xs = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
-        let ys = _mm512_add_epi32(xs, _mm512_set1_epi32(1));
         let iota = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
         let owns = _mm512_set1_epi32(own as i32);
         // The first `n` of 16 lanes.
@@ -675,8 +682,8 @@ pub(super) mod avx512 {
                 unsafe {
                     let lo = _mm512_maskz_loadu_ps(first(2 * n), base.wrapping_add(2 * s));
                     let hi = _mm512_maskz_loadu_ps(first((2 * n).saturating_sub(16)), base.wrapping_add(2 * s + 16));
-                    let dx = _mm512_sub_ps(px, _mm512_permutex2var_ps(lo, xs, hi));
-                    let dy = _mm512_sub_ps(py, _mm512_permutex2var_ps(lo, ys, hi));
+                    let (xj, yj) = split_xy(lo, hi);
+                    let (dx, dy) = (_mm512_sub_ps(px, xj), _mm512_sub_ps(py, yj));
                     let r2 = _mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy));
                     let mut inside = _mm512_mask_cmplt_ps_mask(first(n), r2, h2);
                     if (s..s + n).contains(&own) {
@@ -715,9 +722,6 @@ pub(super) mod avx512 {
         let (grad, near_r) = (_mm512_set1_ps(c.grad_factor), _mm512_set1_ps(COINCIDENT_FRACTION * k.h));
         let (zero, one) = (_mm512_setzero_ps(), _mm512_set1_ps(1.0));
         let slots = _mm512_set1_epi32(pos.len() as i32);
-        // Lane indices that take x (even) and y (odd) out of two registers of eight (x, y).
-        let xs = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
-        let ys = _mm512_add_epi32(xs, _mm512_set1_epi32(1));
         for p in (0..len).step_by(FLAT_LANES) {
             // SAFETY: p + 16 ≤ `len` ≤ every per-pair array's length (asserted above), and
             // every slot read from `pos` is checked below to be below its length before it is
@@ -737,8 +741,7 @@ pub(super) mod avx512 {
                     let v = _mm512_inserti32x4::<2>(v, two(l + 4));
                     _mm512_castsi512_ps(_mm512_inserti32x4::<3>(v, two(l + 6)))
                 };
-                let (lo, hi) = (eight(0), eight(8));
-                let (xj, yj) = (_mm512_permutex2var_ps(lo, xs, hi), _mm512_permutex2var_ps(lo, ys, hi));
+                let (xj, yj) = split_xy(eight(0), eight(8));
                 // Owners: sixteen pairs belong to at most eight consecutive slots unless
                 // particles have under two pairs each; then they are gathered.
                 let first = *blk.owner.get_unchecked(p) as usize;
