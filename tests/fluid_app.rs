@@ -209,12 +209,16 @@ fn pbf_hydrostatic_tank_reads_rho_g_d() {
 }
 
 #[test]
-fn pbf_balanced_preset_holds_the_tank_within_3_percent() {
-    let tank = settle_tank(SolverKind::Pbf, Some(Preset::Balanced));
-    tank.assert_pressure(0.03);
-    assert!(tank.density_error < 0.03, "mean density error {}", tank.density_error);
-    // Calm: 0.09 m/s RMS (measured).
-    assert!(tank.v_rms < 0.1, "RMS speed {} m/s", tank.v_rms);
+fn pbf_balanced_and_open_presets_hold_the_tank_within_3_percent() {
+    // `open`'s pressure is the coarse correction's as well as the virial's: the correction
+    // carries most of the weight.
+    for preset in [Preset::Balanced, Preset::Open] {
+        let tank = settle_tank(SolverKind::Pbf, Some(preset));
+        tank.assert_pressure(0.03);
+        assert!(tank.density_error < 0.03, "{preset}: mean density error {}", tank.density_error);
+        // Calm: 0.09 m/s RMS under `balanced`, 0.003 m/s under `open` (measured).
+        assert!(tank.v_rms < 0.1, "{preset}: RMS speed {} m/s", tank.v_rms);
+    }
 }
 
 /// The heights, as fractions of the surface's, the pressure profile is read at.

@@ -235,7 +235,8 @@ fn water_in_layouts(seed: u64, layouts: usize) {
         let mut physics = Physics { spacing: 0.02, max_substeps: 60, ..Physics::default() };
         physics.solver = if case % 2 == 0 { SolverKind::Wcsph } else { SolverKind::Pbf };
         if physics.solver == SolverKind::Pbf {
-            if let Some(&preset) = Preset::ALL.get(rng.random_range(0..4)) {
+            // Each preset, or none.
+            if let Some(&preset) = Preset::ALL.get(rng.random_range(0..=Preset::ALL.len())) {
                 preset.apply(&mut physics);
                 physics.solver = SolverKind::Pbf;
             }

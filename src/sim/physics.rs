@@ -80,6 +80,10 @@ settings! {
         /// PBF: Chebyshev acceleration of the iterations (Wang 2015), the spectral radius ρ
         /// assumed of a Jacobi round (1; 0 = plain Jacobi). Past 0.95 resting water boils.
         pub chebyshev: f32 = 0.0, bounds 0.0..=MAX_CHEBYSHEV;
+        /// PBF: weight of the coarse-grid correction (1; 0 = off). After the first iteration
+        /// a Poisson solve on cells of 4h moves the water to undo its large-scale compression,
+        /// which Jacobi rounds shrink slowly; where walls cross the cells it does nothing.
+        pub coarse: f32 = 0.0, bounds 0.0..=1.0;
         /// PBF: longest substep (s).
         pub max_dt: f32 = 1.0 / 120.0, bounds 1e-5..=0.1;
         /// PBF: the fastest particle moves at most this many h per substep (1).
@@ -148,6 +152,7 @@ impl Physics {
             xsph: self.xsph,
             vorticity: self.vorticity,
             chebyshev: self.chebyshev,
+            coarse: self.coarse,
             max_dt: self.max_dt,
             cfl: self.cfl,
             ..PbfParams::default()
@@ -170,18 +175,25 @@ pub enum Preset {
     /// PBF, 7 iterations with Chebyshev's ρ 0.95, substeps up to 1/120 s and CFL 1.2, XSPH 0.3:
     /// the 8k dam break within 3 % of Martin & Moyce under 2 % mean density error.
     Balanced,
-    /// WCSPH at full stiffness: about 0.1 % density error at ten times the cost.
+    /// WCSPH at full stiffness: about 0.1 % density error at thirty times `balanced`'s cost.
     Accurate,
+    /// PBF, 2 iterations after the coarse-grid correction, substeps up to 1/120 s at CFL 2,
+    /// XSPH 0.9, wall friction 0.3: for open water (a dam break, a tank), the 8k dam break
+    /// within 3 % of Martin & Moyce at 0.23 % density error in about half `balanced`'s time. In
+    /// a maze, whose channels are narrower than the coarse cells, it is 2-iteration PBF: use
+    /// `balanced` there.
+    Open,
 }
 
 impl Choice for Preset {
-    const ALL: &'static [Self] = &[Self::Fast, Self::Balanced, Self::Accurate];
+    const ALL: &'static [Self] = &[Self::Fast, Self::Balanced, Self::Accurate, Self::Open];
 
     fn name(self) -> &'static str {
         match self {
             Self::Fast => "fast",
             Self::Balanced => "balanced",
             Self::Accurate => "accurate",
+            Self::Open => "open",
         }
     }
 }
@@ -189,9 +201,11 @@ impl Choice for Preset {
 choice_setting!(Preset);
 
 impl Preset {
-    /// Sets the fields this preset chooses; everything else is left as it was.
+    /// Sets the fields this preset chooses; everything else is left as it was. Every preset
+    /// sets the walls' friction, which its measured figures depend on.
     pub fn apply(self, p: &mut Physics) {
         let d = Physics::default();
+        p.friction = d.friction;
         match self {
             Self::Fast => {
                 p.solver = SolverKind::Pbf;
@@ -200,19 +214,36 @@ impl Preset {
                 p.cfl = d.cfl;
                 p.xsph = d.xsph;
                 p.chebyshev = d.chebyshev;
+                p.coarse = d.coarse;
             }
             Self::Balanced => {
                 // Chebyshev's extrapolation holds the density as well as 14 plain iterations for
                 // 60 % of their instructions; at its largest ρ the same seven iterations hold
                 // substeps a fifth longer (CFL 1.2) for 13 % fewer instructions. XSPH is PBF's
-                // only dissipation: at 0.1 the surge runs 4.5 % ahead of the experiment, at 0.3
-                // within 1.5 % (`docs/measurements.md`).
+                // only dissipation: at 0.1 the surge runs 3.6 % ahead of the experiment, at 0.3
+                // within 0.5 % (`docs/measurements.md`).
                 p.solver = SolverKind::Pbf;
                 p.iterations = 7;
                 p.chebyshev = MAX_CHEBYSHEV;
                 p.max_dt = d.max_dt;
                 p.cfl = 1.2;
                 p.xsph = 0.3;
+                p.coarse = d.coarse;
+            }
+            Self::Open => {
+                // The coarse correction holds the large-scale density, so two rounds clean up
+                // the rest. Held that well, the surge runs 2.8 % ahead of the experiment at
+                // T = 1.2 and 1.9 % behind at T = 3 with XSPH 0.9; the walls' grip centres that
+                // (+2.3 %, −2.4 %). A 1/60 s step halves the cost but leaves a maze's water,
+                // which the correction cannot reach, at twice its density (`docs/measurements.md`).
+                p.solver = SolverKind::Pbf;
+                p.iterations = 2;
+                p.chebyshev = d.chebyshev;
+                p.max_dt = d.max_dt;
+                p.cfl = 2.0;
+                p.xsph = 0.9;
+                p.coarse = 1.0;
+                p.friction = 0.3;
             }
             Self::Accurate => {
                 p.solver = SolverKind::Wcsph;
@@ -318,6 +349,7 @@ mod tests {
                 xsph: f(&b.xsph),
                 vorticity: f(&b.vorticity),
                 chebyshev: f(&b.chebyshev),
+                coarse: f(&b.coarse),
                 max_dt: f(&b.max_dt),
                 cfl: f(&b.cfl),
                 ..Physics::default()

@@ -41,21 +41,45 @@ pub struct TradeConfig {
     pub chebyshev: f32,
     /// PBF CFL number (h a particle may cross per substep); unused by WCSPH.
     pub cfl: f32,
+    /// PBF coarse-grid correction weight (1; 0 = off); unused by WCSPH.
+    pub coarse: f32,
+    /// Wall friction, the share of the tangential speed a hit removes (1).
+    pub friction: f32,
 }
 
 impl TradeConfig {
+    /// The settings `preset` chooses (over the defaults), at `particles`.
+    pub fn preset(preset: Preset, particles: usize) -> Self {
+        let mut s = Physics::default();
+        preset.apply(&mut s);
+        Self {
+            solver: s.solver,
+            particles,
+            k_gas: s.k_gas,
+            iterations: s.iterations,
+            max_dt: s.max_dt,
+            xsph: s.xsph,
+            chebyshev: s.chebyshev,
+            cfl: s.cfl,
+            coarse: s.coarse,
+            friction: s.friction,
+        }
+    }
+
     /// A short label, e.g. `pbf n=8000 it=4 dt=1/120`.
     pub fn label(&self) -> String {
         match self.solver {
             SolverKind::Wcsph => format!("wcsph n={} k={:.1e}", self.particles, self.k_gas),
             SolverKind::Pbf => format!(
-                "pbf n={} it={} dt=1/{:.0} xsph={} cheb={} cfl={}",
+                "pbf n={} it={} dt=1/{:.0} xsph={} cheb={} cfl={} coarse={} friction={}",
                 self.particles,
                 self.iterations,
                 1.0 / self.max_dt,
                 self.xsph,
                 self.chebyshev,
-                self.cfl
+                self.cfl,
+                self.coarse,
+                self.friction
             ),
         }
     }
@@ -67,6 +91,7 @@ impl TradeConfig {
         let p = &mut scene.physics;
         (p.solver, p.k_gas, p.iterations, p.max_dt, p.xsph, p.chebyshev, p.cfl) =
             (self.solver, self.k_gas, self.iterations, self.max_dt, self.xsph, self.chebyshev, self.cfl);
+        (p.coarse, p.friction) = (self.coarse, self.friction);
         scene.validate().map_err(|e| e.to_string())?;
         Ok(scene)
     }
@@ -111,25 +136,18 @@ impl TradeRow {
 /// viscosity slows it as the experiment's floor did; 0.3 is the `balanced` preset's. Chebyshev's
 /// rows start at 4 iterations: its first three are plain, so fewer would repeat plain rows.
 /// They take `balanced`'s ρ and CFL number, so one of them is `balanced` itself; the plain rows
-/// keep the default CFL number.
+/// keep the default CFL number. The `open` preset, the only one with the coarse-grid
+/// correction, has a row of its own.
 pub fn default_configs(particles: &[usize]) -> Vec<TradeConfig> {
     let mut out = Vec::new();
     let d = Physics::default();
     let mut balanced = d;
     Preset::Balanced.apply(&mut balanced);
     for &n in particles {
+        // The defaults: plain Jacobi, no coarse correction, the default CFL number and XSPH.
+        let base = TradeConfig::preset(Preset::Fast, n);
         for k_gas in [5.7e4, 1.9e5, 5.7e5] {
-            let (max_dt, xsph, chebyshev) = (1.0 / 120.0, d.xsph, 0.0);
-            out.push(TradeConfig {
-                solver: SolverKind::Wcsph,
-                particles: n,
-                k_gas,
-                iterations: 0,
-                max_dt,
-                xsph,
-                chebyshev,
-                cfl: d.cfl,
-            });
+            out.push(TradeConfig { solver: SolverKind::Wcsph, k_gas, iterations: 0, ..base });
         }
         let (rho, cfl) = (balanced.chebyshev, balanced.cfl);
         let families =
@@ -137,20 +155,11 @@ pub fn default_configs(particles: &[usize]) -> Vec<TradeConfig> {
         for (iterations, chebyshev, cfl) in families {
             for max_dt in [1.0 / 60.0, 1.0 / 120.0, 1.0 / 240.0] {
                 for xsph in [d.xsph, balanced.xsph] {
-                    let k_gas = 5.7e5;
-                    out.push(TradeConfig {
-                        solver: SolverKind::Pbf,
-                        particles: n,
-                        k_gas,
-                        iterations,
-                        max_dt,
-                        xsph,
-                        chebyshev,
-                        cfl,
-                    });
+                    out.push(TradeConfig { iterations, max_dt, xsph, chebyshev, cfl, ..base });
                 }
             }
         }
+        out.push(TradeConfig::preset(Preset::Open, n));
     }
     out
 }
@@ -235,7 +244,7 @@ pub fn write_csv(rows: &[TradeRow], path: &Path) -> std::io::Result<()> {
     let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
     writeln!(
         out,
-        "solver,particles,k_gas,iterations,max_dt,xsph,chebyshev,cfl,wall_seconds,substeps,front_error_t1.2,front_error_t2.0,\
+        "solver,particles,k_gas,iterations,max_dt,xsph,chebyshev,cfl,coarse,friction,wall_seconds,substeps,front_error_t1.2,front_error_t2.0,\
          front_error_t2.5,front_error_t3.0,max_front_error,rightmost_error_t1.2,rightmost_error_t2.0,\
          rightmost_error_t2.5,rightmost_error_t3.0,mean_density_error,max_density_error,escaped,pareto"
     )?;
@@ -245,7 +254,7 @@ pub fn write_csv(rows: &[TradeRow], path: &Path) -> std::io::Result<()> {
         let (e, m) = (r.front_errors, r.rightmost_errors);
         writeln!(
             out,
-            "{solver},{},{},{},{},{},{},{},{:.4},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.5},{:.4},{},{}",
+            "{solver},{},{},{},{},{},{},{},{},{},{:.4},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.5},{:.4},{},{}",
             c.particles,
             c.k_gas,
             c.iterations,
@@ -253,6 +262,8 @@ pub fn write_csv(rows: &[TradeRow], path: &Path) -> std::io::Result<()> {
             c.xsph,
             c.chebyshev,
             c.cfl,
+            c.coarse,
+            c.friction,
             r.wall_seconds,
             r.substeps,
             e[0],
@@ -316,47 +327,51 @@ mod tests {
         assert_eq!(marks, [true, true, false]);
     }
 
-    /// The `balanced` preset's dam break at `particles`.
-    fn balanced(particles: usize) -> TradeRow {
-        let mut s = Physics::default();
-        Preset::Balanced.apply(&mut s);
-        let (k_gas, iterations, max_dt, xsph, chebyshev, cfl) =
-            (s.k_gas, s.iterations, s.max_dt, s.xsph, s.chebyshev, s.cfl);
-        run(&TradeConfig { solver: s.solver, particles, k_gas, iterations, max_dt, xsph, chebyshev, cfl }).unwrap()
+    /// `preset`'s 8k dam break: the robust front within 3 % of Martin & Moyce at every scored
+    /// T, a mean density error of at most 2 %, nothing lost.
+    fn holds_the_8k_dam_break(preset: Preset) {
+        let r = run(&TradeConfig::preset(preset, 8000)).unwrap();
+        println!("{preset}: fronts {:?}, density error {}", r.front_errors, r.mean_density_error);
+        assert!(r.front_error() <= 0.03, "{preset}: fronts {:?}", r.front_errors);
+        assert!(r.mean_density_error <= 0.02, "{preset}: mean density error {}", r.mean_density_error);
+        assert_eq!(r.escaped, 0);
+    }
+
+    /// `preset`'s 2k dam break: the robust front at T = 1.2 within 5 %. At 2k the first surge
+    /// ran 11 % ahead under `balanced` by the rightmost particle, which one splash decides; the
+    /// robust front, the body of the surge, is the one held.
+    fn holds_the_2k_early_front(preset: Preset) {
+        let r = run(&TradeConfig::preset(preset, 2000)).unwrap();
+        println!("{preset}: fronts {:?}", r.front_errors);
+        assert!(r.front_errors[0].abs() <= 0.05, "{preset}: robust front at T = 1.2: {:+.3}", r.front_errors[0]);
+        assert_eq!(r.escaped, 0);
     }
 
     #[test]
     fn the_balanced_preset_holds_the_8k_dam_break_to_the_target() {
-        // The robust front within 3 % of Martin & Moyce at every scored T (measured: within
-        // 0.7 %), mean density error at most 2 % (measured 1.72 %), nothing lost.
-        let r = balanced(8000);
-        assert!(r.front_error() <= 0.03, "fronts {:?}", r.front_errors);
-        assert!(r.mean_density_error <= 0.02, "mean density error {}", r.mean_density_error);
-        assert_eq!(r.escaped, 0);
+        // Measured: the front within 0.7 %, 1.72 % density error.
+        holds_the_8k_dam_break(Preset::Balanced);
     }
 
     #[test]
     fn the_balanced_preset_holds_the_2k_early_front_within_5_percent() {
-        // At 2k the first surge ran 11 % ahead by the rightmost particle, which one splash
-        // decides; the robust front, the body of the surge, is the one held to 5 %.
-        let r = balanced(2000);
-        assert!(r.front_errors[0].abs() <= 0.05, "robust front at T = 1.2: {:+.3}", r.front_errors[0]);
-        assert_eq!(r.escaped, 0);
+        holds_the_2k_early_front(Preset::Balanced);
+    }
+
+    #[test]
+    fn the_open_preset_holds_the_8k_dam_break_to_the_target() {
+        holds_the_8k_dam_break(Preset::Open);
+    }
+
+    #[test]
+    fn the_open_preset_holds_the_2k_early_front_within_5_percent() {
+        holds_the_2k_early_front(Preset::Open);
     }
 
     #[test]
     fn a_small_run_scores_every_time_and_stays_clean() {
-        let (k_gas, max_dt, xsph) = (5.7e5, 1.0 / 120.0, 0.1);
-        let config = TradeConfig {
-            solver: SolverKind::Pbf,
-            particles: 300,
-            k_gas,
-            iterations: 2,
-            max_dt,
-            xsph,
-            chebyshev: 0.0,
-            cfl: 1.0,
-        };
+        // 2 plain iterations, substeps up to 1/120 s, the default XSPH and CFL number.
+        let config = TradeConfig::preset(Preset::Fast, 300);
         let r = run(&config).unwrap();
         assert!(r.front_errors.iter().all(|e| e.is_finite() && e.abs() < 1.0), "{:?}", r.front_errors);
         assert!(r.mean_density_error.is_finite() && r.escaped == 0 && r.substeps > 0);

@@ -245,6 +245,7 @@ fn fluid_section(ui: &mut egui::Ui, fluid: &mut Physics, emitters: &mut [Emitter
             ui.add(egui::Slider::new(&mut fluid.max_dt, b.max_dt).logarithmic(true).text("max step (s)"));
             ui.add(egui::Slider::new(&mut fluid.cfl, b.cfl).text("CFL (h/step)"));
             ui.add(egui::Slider::new(&mut fluid.xsph, b.xsph).text("XSPH viscosity"));
+            ui.add(egui::Slider::new(&mut fluid.coarse, b.coarse).text("coarse correction"));
             ui.add(egui::Slider::new(&mut fluid.relaxation, b.relaxation).logarithmic(true).text("softness ε"));
             ui.add(
                 egui::Slider::new(&mut fluid.vorticity, b.vorticity)
@@ -261,6 +262,8 @@ fn fluid_section(ui: &mut egui::Ui, fluid: &mut Physics, emitters: &mut [Emitter
                     .text("tension (N/m)"),
             );
         }
+        ui.add(egui::Slider::new(&mut fluid.friction, b.friction).text("wall friction"));
+        ui.add(egui::Slider::new(&mut fluid.restitution, b.restitution).text("wall bounce"));
         ui.add(egui::Slider::new(&mut fluid.min_substeps, b.min_substeps).logarithmic(true).text("min substeps"));
         ui.add(egui::Slider::new(&mut fluid.max_substeps, b.max_substeps).logarithmic(true).text("max substeps"));
         gravity_widgets(ui, fluid, b.gravity);

@@ -282,15 +282,21 @@ impl Fluid {
 mod tests {
     use super::*;
     use crate::sim::catalog::builtin;
-    use crate::sim::physics::SolverKind;
+    use crate::sim::physics::{Preset, SolverKind};
     use crate::sim::simulation::Simulation;
+    use glam::Vec2;
 
     #[test]
     fn threaded_and_single_runs_are_identical() {
-        for solver in [SolverKind::Wcsph, SolverKind::Pbf] {
+        for (solver, preset) in
+            [(SolverKind::Wcsph, None), (SolverKind::Pbf, None), (SolverKind::Pbf, Some(Preset::Open))]
+        {
             let mut scene = builtin("dam-break").unwrap();
             scene.set_particle_count(3000).unwrap();
             scene.physics.solver = solver;
+            if let Some(p) = preset {
+                p.apply(&mut scene.physics);
+            }
             let mut a = Simulation::from_scene(&scene).fluid;
             let mut b = a.clone();
             a.threads = Threads::Single;
@@ -299,8 +305,28 @@ mod tests {
                 a.step(1.0 / 60.0);
                 b.step(1.0 / 60.0);
             }
-            assert_eq!(a.store, b.store, "{solver}");
+            assert_eq!(a.store, b.store, "{solver} {preset:?}");
         }
+    }
+
+    #[test]
+    fn a_drop_falling_from_rest_is_where_half_g_t_squared_says() {
+        // PBF's substeps are a fixed 1/120 s here, so leapfrog started at the half step is
+        // exact; a full first kick would put the drop ½ g Δt t = 2 cm lower at t = 0.5 s.
+        let physics = Physics { solver: SolverKind::Pbf, spacing: 0.025, ..Physics::default() };
+        let domain = Aabb { min: Vec2::ZERO, max: Vec2::new(1.0, 4.0) };
+        let mut store = ParticleStore::default();
+        let start = Vec2::new(0.5, 3.5);
+        store.push(start, Vec2::ZERO);
+        let mut fluid = Fluid::new(&physics, WallSet::for_physics(domain, vec![], &physics), store);
+        for _ in 0..30 {
+            fluid.step(1.0 / 60.0);
+        }
+        let t = fluid.counters.sim_time as f32;
+        let exact = start.y + 0.5 * physics.gravity.y * t * t;
+        assert_eq!(fluid.counters.substeps, 60);
+        // Within the rounding of velocities taken from f32 positions 3 m up (about 0.2 mm).
+        assert!((fluid.store.pos[0].y - exact).abs() < 1e-3, "{} against {exact}", fluid.store.pos[0].y);
     }
 
     #[test]

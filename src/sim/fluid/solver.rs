@@ -51,13 +51,18 @@ pub struct Solver {
     physics: Physics,
     params: SphParams,
     method: Method,
+    /// Whether the next substep is the run's first, which takes half the acceleration: both
+    /// methods are leapfrog, their velocities half a substep behind the positions, and a full
+    /// first kick would put every position ahead by ½ a Δt t for good (2 % of the dam break's
+    /// early front at 1/60 s substeps). Started at the half step, free fall is exact.
+    first: bool,
 }
 
 impl Solver {
     /// A solver for `physics` (brought into bounds first), with no history.
     pub fn new(physics: &Physics) -> Self {
         let physics = physics.clamped();
-        Self { params: physics.sph_params(), method: Self::method(&physics), physics }
+        Self { params: physics.sph_params(), method: Self::method(&physics), physics, first: true }
     }
 
     fn method(physics: &Physics) -> Method {
@@ -90,6 +95,11 @@ impl Solver {
         true
     }
 
+    /// The share of the acceleration this substep's kick takes: ½ on the run's first.
+    fn kick(&self) -> f32 {
+        if self.first { 0.5 } else { 1.0 }
+    }
+
     /// The settings in use (within their bounds).
     pub fn physics(&self) -> &Physics {
         &self.physics
@@ -112,6 +122,7 @@ impl Solver {
     /// positions and solves the density constraint on them (the governor may take a shorter
     /// step, which `clock` books). Returns the governor's halvings (0 under WCSPH).
     pub fn density(&mut self, env: Env, store: &mut ParticleStore, clock: &mut SubstepClock) -> u32 {
+        let kick = self.kick();
         match &mut self.method {
             Method::Wcsph { .. } => {
                 wcsph::compute_density(env.threads, &self.params, env.grid, Some(env.walls), store);
@@ -119,9 +130,10 @@ impl Solver {
             }
             Method::Pbf(state) => {
                 let dt = clock.advance(pbf::stable_substep(&self.params, &state.params, state.max_speed));
+                let params = SphParams { gravity: self.params.gravity * kick, ..self.params };
                 state.report = pbf::solve(
                     env.threads,
-                    &self.params,
+                    &params,
                     &state.params,
                     env.grid,
                     Some(env.walls),
@@ -130,6 +142,7 @@ impl Solver {
                     dt,
                 );
                 clock.shorten(state.report.dt);
+                self.first = false;
                 state.report.halvings
             }
         }
@@ -150,8 +163,8 @@ impl Solver {
     }
 
     /// Stage 4. WCSPH: takes the substep from `clock` within the stable bound the force pass
-    /// measured, integrates it (symplectic Euler) and takes the measured pressure scale for the
-    /// next substep. PBF: nothing, its solve moved the particles.
+    /// measured, integrates it (symplectic Euler, the first kick halved) and takes the measured
+    /// pressure scale for the next substep. PBF: nothing, its solve moved the particles.
     pub fn integrate(&mut self, env: Env, store: &mut ParticleStore, clock: &mut SubstepClock) {
         if let Method::Wcsph { report } = &self.method {
             let p = &self.params;
@@ -160,7 +173,8 @@ impl Solver {
             let bound = stable_dt(p.h, p.sound_speed_at(report.max_density), report.max_speed, nu, report.max_accel)
                 .min(capillary_dt(p.rest_density, dx, p.surface_tension));
             let dt = clock.advance(bound);
-            wcsph::integrate(env.threads, store, dt);
+            wcsph::integrate(env.threads, store, dt, self.kick());
+            self.first = false;
             self.params.pressure_scale = report.scale_or(self.params.pressure_scale);
         }
     }

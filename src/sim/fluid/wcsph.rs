@@ -469,14 +469,14 @@ fn forces<const VISCOUS: bool, const TENSION: bool>(
     .fold(ForceReport::default(), ForceReport::add)
 }
 
-/// Symplectic Euler: v += Δt a, then x += Δt v; the old position is kept for collision.
-pub fn integrate(threads: Threads, store: &mut ParticleStore, dt: f32) {
+/// Symplectic Euler: v += `kick` Δt a, then x += Δt v; the old position is kept for collision.
+pub fn integrate(threads: Threads, store: &mut ParticleStore, dt: f32, kick: f32) {
     let ParticleStore { pos, vel, prev, acc, .. } = store;
     let (pos, acc) = (&pos[..], &acc[..]);
     // Writes the new position into `prev`, then swaps, so old and new each cost one pass.
     for_chunks2(threads, &mut prev[..], &mut vel[..], |start, x, v| {
         for (k, (x, v)) in x.iter_mut().zip(v.iter_mut()).enumerate() {
-            *v += acc[start + k] * dt;
+            *v += acc[start + k] * (dt * kick);
             *x = pos[start + k] + *v * dt;
         }
     });

@@ -198,6 +198,13 @@ impl WallSet {
         }
     }
 
+    /// Whether any wall, grown by the band particles keep off it, overlaps the closed `r`.
+    pub fn overlaps(&self, r: Aabb) -> bool {
+        let mut hit = false;
+        self.for_walls_near(r, |w| hit |= self.bands[w].overlaps(&r));
+        hit
+    }
+
     /// Whether any wall is registered in the cells `r` touches.
     fn any_walls_near(&self, r: Aabb) -> bool {
         let (x0, x1, y0, y1) = self.cell_range(r);

@@ -2,7 +2,8 @@
 //!
 //! One substep: predict x* = x + Δt(v + Δt g); then `iterations` Jacobi rounds of the density
 //! constraint C_i = max(ρ_i/ρ₀ − 1, 0) (unilateral, so the free surface does not clump):
-//! λ_i = −C_i / (Σ_k |∇_k C_i|² + ε) and Δx_i = (1/ρ₀) Σ_j m (λ_i + λ_j + s_corr) ∇W_ij; then
+//! λ_i = −C_i / (Σ_k |∇_k C_i|² + ε) and Δx_i = (1/ρ₀) Σ_j m (λ_i + λ_j + s_corr) ∇W_ij, with
+//! the [`coarse`] correction of the large-scale compression after the first when it is on; then
 //! v = (x* − x)/Δt, XSPH viscosity and (in 2D, a scalar) vorticity confinement. Density uses
 //! poly6, gradients the spiky kernel, as the paper does. Walls take part as in WCSPH: they lend
 //! the density of the kernel share they hide, and that share's gradient pushes back through the
@@ -23,6 +24,7 @@
 //! packs its hits through a lane table; and the whole substep runs inside rayon's pool
 //! ([`Threads::run`]).
 
+pub mod coarse;
 mod pairs;
 mod velocity;
 
@@ -56,6 +58,8 @@ pub struct PbfParams {
     /// Chebyshev acceleration: the spectral radius ρ assumed of a Jacobi round (1, clamped to
     /// 0..=[`MAX_CHEBYSHEV`]; 0 = plain Jacobi).
     pub chebyshev: f32,
+    /// Weight of the coarse-grid correction (1, 0..=1; 0 = off): [`coarse`].
+    pub coarse: f32,
     /// Longest substep (s).
     pub max_dt: f32,
     /// CFL number: a particle moves at most this many h per substep.
@@ -96,6 +100,7 @@ impl Default for PbfParams {
             wall_drag: 1.0,
             vorticity: 0.0,
             chebyshev: 0.0,
+            coarse: 0.0,
             max_dt: 1.0 / 120.0,
             cfl: 1.0,
             max_correction: 0.25,
@@ -302,10 +307,20 @@ fn solve_once(
     scratch.iterates.clear();
     scratch.iterates.resize(store.len(), Iterate::default());
     let mut omega = Chebyshev::new(pbf.chebyshev);
+    // The coarse correction needs the domain, which the walls carry.
+    let coarse = walls.filter(|_| pbf.coarse.is_finite() && pbf.coarse > 0.0);
     for iteration in 0..pbf.iterations {
         corrections(threads, pbf, c, scratch, store, iteration == 0, omega.next(iteration), dt);
         let last = iteration + 1 == pbf.iterations;
         report = lambdas(threads, params, c, scratch, store, last, pbf.vorticity > 0.0);
+        if let Some(w) = coarse.filter(|_| iteration == 0) {
+            // After the first round, whose corrections are the substep's fresh local ones; the
+            // density pass after it gives the next round λs for where the water now is.
+            let cap = pbf.max_correction.max(0.0) * c.kernels.h;
+            let (h, rho0, weight) = (c.kernels.h, params.rest_density, pbf.coarse.min(1.0));
+            scratch.coarse.correct(threads, store, Some(w), w.domain(), h, c.volume, rho0, weight, cap);
+            report = lambdas(threads, params, c, scratch, store, last, pbf.vorticity > 0.0);
+        }
     }
     // The pressure is the virial of the forces the corrections were, F_ij = m c_ij ∇W_ij V / Δt²
     // (V = m/ρ₀): p_i = (n_i / 2d) Σ_j (x_i − x_j)·F_ij with n_i = ρ_i/m and d = 2. At rest those
@@ -315,6 +330,13 @@ fn solve_once(
     let to_pressure = if dt > 0.0 { 0.25 / (dt * dt) } else { 0.0 };
     for ((p, it), &rho) in store.pressure.iter_mut().zip(&scratch.iterates).zip(&store.density) {
         *p = rho * it.virial * to_pressure;
+    }
+    if coarse.is_some() && pbf.iterations > 0 && dt > 0.0 {
+        // The coarse move u = w ∇φ is the one a pressure −ρ₀ w φ / Δt² makes in Δt.
+        let scale = -params.rest_density / (dt * dt);
+        for (p, &phi) in store.pressure.iter_mut().zip(&scratch.coarse.at) {
+            *p += scale * phi;
+        }
     }
     report
 }

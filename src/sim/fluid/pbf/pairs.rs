@@ -6,6 +6,7 @@
 
 use super::Consts;
 use super::PbfReport;
+use super::coarse::CoarseGrid;
 use crate::sim::fluid::grid::SpatialHash;
 use crate::sim::fluid::kernels::COINCIDENT_FRACTION;
 use crate::sim::fluid::particles::{ParticleStore, permute};
@@ -318,6 +319,8 @@ pub struct PbfScratch {
     pub(super) iterates: Vec<Iterate>,
     /// The cell sort of the predicted positions.
     pub(super) grid: SpatialHash,
+    /// The coarse-grid correction's grid and buffers.
+    pub(super) coarse: CoarseGrid,
 }
 
 /// One particle's state across a substep's iterations.
