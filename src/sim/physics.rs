@@ -84,6 +84,11 @@ settings! {
         /// a Poisson solve on cells of 4h moves the water to undo its large-scale compression,
         /// which Jacobi rounds shrink slowly; where walls cross the cells it does nothing.
         pub coarse: f32 = 0.0, bounds 0.0..=1.0;
+        /// PBF with the coarse correction on: the iterations a substep takes when the
+        /// correction reaches none of the water (walls cross all its cells, or the water is
+        /// sealed in); with a share s reached, `iterations` + (1 − s) of the difference,
+        /// rounded (0 = just `iterations`).
+        pub unreached_iterations: u32 = 0, bounds 0..=100;
         /// PBF: longest substep (s).
         pub max_dt: f32 = 1.0 / 120.0, bounds 1e-5..=0.1;
         /// PBF: the fastest particle moves at most this many h per substep (1).
@@ -153,6 +158,7 @@ impl Physics {
             vorticity: self.vorticity,
             chebyshev: self.chebyshev,
             coarse: self.coarse,
+            unreached_iterations: self.unreached_iterations,
             max_dt: self.max_dt,
             cfl: self.cfl,
             ..PbfParams::default()
@@ -178,10 +184,10 @@ pub enum Preset {
     /// WCSPH at full stiffness: about 0.1 % density error at thirty times `balanced`'s cost.
     Accurate,
     /// PBF, 2 iterations after the coarse-grid correction, substeps up to 1/120 s at CFL 2,
-    /// XSPH 0.9, wall friction 0.3: for open water (a dam break, a tank), the 8k dam break
-    /// within 3 % of Martin & Moyce at 0.23 % density error in about half `balanced`'s time. In
-    /// a maze, whose channels are narrower than the coarse cells, it is 2-iteration PBF: use
-    /// `balanced` there.
+    /// XSPH 0.9, wall friction 0.3: the 8k dam break within 3 % of Martin & Moyce at 0.23 %
+    /// density error in about half `balanced`'s time. Water the correction cannot reach (in a
+    /// maze, whose channels are narrower than its cells) gets up to `balanced`'s 7 iterations
+    /// with Chebyshev's ρ 0.95.
     Open,
 }
 
@@ -215,6 +221,7 @@ impl Preset {
                 p.xsph = d.xsph;
                 p.chebyshev = d.chebyshev;
                 p.coarse = d.coarse;
+                p.unreached_iterations = d.unreached_iterations;
             }
             Self::Balanced => {
                 // Chebyshev's extrapolation holds the density as well as 14 plain iterations for
@@ -229,16 +236,20 @@ impl Preset {
                 p.cfl = 1.2;
                 p.xsph = 0.3;
                 p.coarse = d.coarse;
+                p.unreached_iterations = d.unreached_iterations;
             }
             Self::Open => {
                 // The coarse correction holds the large-scale density, so two rounds clean up
                 // the rest. Held that well, the surge runs 2.8 % ahead of the experiment at
                 // T = 1.2 and 1.9 % behind at T = 3 with XSPH 0.9; the walls' grip centres that
                 // (+2.3 %, −2.4 %). A 1/60 s step halves the cost but leaves a maze's water,
-                // which the correction cannot reach, at twice its density (`docs/measurements.md`).
+                // which the correction cannot reach, at twice its density. There, walls
+                // crossing its cells, the water gets `balanced`'s seven rounds with Chebyshev's
+                // ρ (which acts from the fourth round on, so not in the two of open water).
                 p.solver = SolverKind::Pbf;
                 p.iterations = 2;
-                p.chebyshev = d.chebyshev;
+                p.unreached_iterations = 7;
+                p.chebyshev = MAX_CHEBYSHEV;
                 p.max_dt = d.max_dt;
                 p.cfl = 2.0;
                 p.xsph = 0.9;
@@ -356,6 +367,7 @@ mod tests {
             };
             p.solver = [SolverKind::Wcsph, SolverKind::Pbf][rng.random_range(0..2)];
             p.iterations = rng.random_range(0..110);
+            p.unreached_iterations = rng.random_range(0..110);
             p.min_substeps = rng.random_range(0..40);
             p.max_substeps = rng.random_range(1..4000);
             let c = p.clamped();

@@ -43,6 +43,8 @@ pub struct TradeConfig {
     pub cfl: f32,
     /// PBF coarse-grid correction weight (1; 0 = off); unused by WCSPH.
     pub coarse: f32,
+    /// PBF iterations where the coarse correction reaches none of the water; unused by WCSPH.
+    pub unreached_iterations: u32,
     /// Wall friction, the share of the tangential speed a hit removes (1).
     pub friction: f32,
 }
@@ -62,6 +64,7 @@ impl TradeConfig {
             chebyshev: s.chebyshev,
             cfl: s.cfl,
             coarse: s.coarse,
+            unreached_iterations: s.unreached_iterations,
             friction: s.friction,
         }
     }
@@ -71,7 +74,7 @@ impl TradeConfig {
         match self.solver {
             SolverKind::Wcsph => format!("wcsph n={} k={:.1e}", self.particles, self.k_gas),
             SolverKind::Pbf => format!(
-                "pbf n={} it={} dt=1/{:.0} xsph={} cheb={} cfl={} coarse={} friction={}",
+                "pbf n={} it={} dt=1/{:.0} xsph={} cheb={} cfl={} coarse={} unreached={} friction={}",
                 self.particles,
                 self.iterations,
                 1.0 / self.max_dt,
@@ -79,6 +82,7 @@ impl TradeConfig {
                 self.chebyshev,
                 self.cfl,
                 self.coarse,
+                self.unreached_iterations,
                 self.friction
             ),
         }
@@ -91,7 +95,7 @@ impl TradeConfig {
         let p = &mut scene.physics;
         (p.solver, p.k_gas, p.iterations, p.max_dt, p.xsph, p.chebyshev, p.cfl) =
             (self.solver, self.k_gas, self.iterations, self.max_dt, self.xsph, self.chebyshev, self.cfl);
-        (p.coarse, p.friction) = (self.coarse, self.friction);
+        (p.coarse, p.unreached_iterations, p.friction) = (self.coarse, self.unreached_iterations, self.friction);
         scene.validate().map_err(|e| e.to_string())?;
         Ok(scene)
     }
@@ -244,7 +248,7 @@ pub fn write_csv(rows: &[TradeRow], path: &Path) -> std::io::Result<()> {
     let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
     writeln!(
         out,
-        "solver,particles,k_gas,iterations,max_dt,xsph,chebyshev,cfl,coarse,friction,wall_seconds,substeps,front_error_t1.2,front_error_t2.0,\
+        "solver,particles,k_gas,iterations,max_dt,xsph,chebyshev,cfl,coarse,unreached_iterations,friction,wall_seconds,substeps,front_error_t1.2,front_error_t2.0,\
          front_error_t2.5,front_error_t3.0,max_front_error,rightmost_error_t1.2,rightmost_error_t2.0,\
          rightmost_error_t2.5,rightmost_error_t3.0,mean_density_error,max_density_error,escaped,pareto"
     )?;
@@ -254,7 +258,7 @@ pub fn write_csv(rows: &[TradeRow], path: &Path) -> std::io::Result<()> {
         let (e, m) = (r.front_errors, r.rightmost_errors);
         writeln!(
             out,
-            "{solver},{},{},{},{},{},{},{},{},{},{:.4},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.5},{:.4},{},{}",
+            "{solver},{},{},{},{},{},{},{},{},{},{},{:.4},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.5},{:.4},{},{}",
             c.particles,
             c.k_gas,
             c.iterations,
@@ -263,6 +267,7 @@ pub fn write_csv(rows: &[TradeRow], path: &Path) -> std::io::Result<()> {
             c.chebyshev,
             c.cfl,
             c.coarse,
+            c.unreached_iterations,
             c.friction,
             r.wall_seconds,
             r.substeps,
@@ -349,7 +354,7 @@ mod tests {
 
     #[test]
     fn the_balanced_preset_holds_the_8k_dam_break_to_the_target() {
-        // Measured: the front within 0.7 %, 1.72 % density error.
+        // Measured: the front within 0.5 %, 1.69 % density error.
         holds_the_8k_dam_break(Preset::Balanced);
     }
 
@@ -360,11 +365,13 @@ mod tests {
 
     #[test]
     fn the_open_preset_holds_the_8k_dam_break_to_the_target() {
+        // Measured: +2.3 / +0.7 / −0.9 / −2.4 %, 0.23 % density error.
         holds_the_8k_dam_break(Preset::Open);
     }
 
     #[test]
     fn the_open_preset_holds_the_2k_early_front_within_5_percent() {
+        // Measured: −1.9 %.
         holds_the_2k_early_front(Preset::Open);
     }
 

@@ -246,6 +246,13 @@ fn fluid_section(ui: &mut egui::Ui, fluid: &mut Physics, emitters: &mut [Emitter
             ui.add(egui::Slider::new(&mut fluid.cfl, b.cfl).text("CFL (h/step)"));
             ui.add(egui::Slider::new(&mut fluid.xsph, b.xsph).text("XSPH viscosity"));
             ui.add(egui::Slider::new(&mut fluid.coarse, b.coarse).text("coarse correction"));
+            if fluid.coarse > 0.0 {
+                ui.add(
+                    egui::Slider::new(&mut fluid.unreached_iterations, b.unreached_iterations)
+                        .logarithmic(true)
+                        .text("iterations it misses"),
+                );
+            }
             ui.add(egui::Slider::new(&mut fluid.relaxation, b.relaxation).logarithmic(true).text("softness ε"));
             ui.add(
                 egui::Slider::new(&mut fluid.vorticity, b.vorticity)

@@ -15,7 +15,7 @@
 
 use super::super::grid::clamped_cell;
 use super::super::particles::ParticleStore;
-use super::super::threads::{Threads, for_chunks2};
+use super::super::threads::{Threads, map_chunks2};
 use crate::sim::geom::Aabb;
 use crate::sim::walls::WallSet;
 use glam::Vec2;
@@ -85,7 +85,8 @@ pub struct CoarseGrid {
 impl CoarseGrid {
     /// Moves every particle by `weight` ∇φ (at most `cap` metres) for the compression in
     /// `store.density` (ρ₀ `rest_density`), over `domain` with cells of [`CELL`] `h`; `volume`
-    /// is a particle's share of area (m²). Leaves `weight` φ per particle in `at`.
+    /// is a particle's share of area (m²). Leaves `weight` φ per particle in `at`, and returns
+    /// the share of the particles it could move (those outside solid cells; 1 for none).
     #[allow(clippy::too_many_arguments)]
     pub(super) fn correct(
         &mut self,
@@ -98,13 +99,13 @@ impl CoarseGrid {
         rest_density: f32,
         weight: f32,
         cap: f32,
-    ) {
+    ) -> f32 {
         self.lay_out(domain, h);
         self.bin(store, rest_density);
         self.classify(walls, volume);
         self.solve();
         self.ghosts();
-        self.apply(threads, store, weight, cap);
+        self.apply(threads, store, weight, cap)
     }
 
     /// Cells of [`CELL`] h over `domain`, grown until there are at most [`MAX_CELLS`].
@@ -289,18 +290,21 @@ impl CoarseGrid {
     }
 
     /// Moves each particle by `weight` ∇φ interpolated between cell centres, at most `cap`
-    /// metres, and records `weight` φ there; a particle in a solid cell stays.
-    fn apply(&mut self, threads: Threads, store: &mut ParticleStore, weight: f32, cap: f32) {
+    /// metres, and records `weight` φ there; a particle in a solid cell stays. Returns the
+    /// share of the particles outside solid cells (1 for none).
+    fn apply(&mut self, threads: Threads, store: &mut ParticleStore, weight: f32, cap: f32) -> f32 {
         let mut at = std::mem::take(&mut self.at);
         at.clear();
         at.resize(store.len(), 0.0);
         let grid = &*self;
-        for_chunks2(threads, &mut store.pos[..], &mut at[..], |_, pos, at| {
+        let reached = map_chunks2(threads, &mut store.pos[..], &mut at[..], |_, pos, at| {
+            let mut reached = 0usize;
             for (p, a) in pos.iter_mut().zip(at.iter_mut()) {
                 *a = 0.0;
                 if grid.kind[grid.cell_of(*p)] == Kind::Solid {
                     continue;
                 }
+                reached += 1;
                 let (g, phi) = grid.interpolate(*p);
                 let u = g * weight;
                 if u.is_finite() && phi.is_finite() {
@@ -308,8 +312,11 @@ impl CoarseGrid {
                     *a = phi * weight;
                 }
             }
+            reached
         });
         self.at = at;
+        let reached: usize = reached.into_iter().sum();
+        if store.is_empty() { 1.0 } else { reached as f32 / store.len() as f32 }
     }
 
     /// φ at `p` and its gradient, of the bilinear interpolant between the four nearest cell

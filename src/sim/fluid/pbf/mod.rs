@@ -60,6 +60,9 @@ pub struct PbfParams {
     pub chebyshev: f32,
     /// Weight of the coarse-grid correction (1, 0..=1; 0 = off): [`coarse`].
     pub coarse: f32,
+    /// With the coarse correction on, the iterations when it reaches none of the water; with
+    /// a share s reached, `iterations` + (1 − s) of the difference, rounded (0 = none more).
+    pub unreached_iterations: u32,
     /// Longest substep (s).
     pub max_dt: f32,
     /// CFL number: a particle moves at most this many h per substep.
@@ -101,6 +104,7 @@ impl Default for PbfParams {
             vorticity: 0.0,
             chebyshev: 0.0,
             coarse: 0.0,
+            unreached_iterations: 0,
             max_dt: 1.0 / 120.0,
             cfl: 1.0,
             max_correction: 0.25,
@@ -309,18 +313,23 @@ fn solve_once(
     let mut omega = Chebyshev::new(pbf.chebyshev);
     // The coarse correction needs the domain, which the walls carry.
     let coarse = walls.filter(|_| pbf.coarse.is_finite() && pbf.coarse > 0.0);
-    for iteration in 0..pbf.iterations {
+    let mut rounds = pbf.iterations;
+    let mut iteration = 0;
+    while iteration < rounds {
         corrections(threads, pbf, c, scratch, store, iteration == 0, omega.next(iteration), dt);
-        let last = iteration + 1 == pbf.iterations;
-        report = lambdas(threads, params, c, scratch, store, last, pbf.vorticity > 0.0);
+        report = lambdas(threads, params, c, scratch, store, iteration + 1 == rounds, pbf.vorticity > 0.0);
         if let Some(w) = coarse.filter(|_| iteration == 0) {
             // After the first round, whose corrections are the substep's fresh local ones; the
             // density pass after it gives the next round λs for where the water now is.
             let cap = pbf.max_correction.max(0.0) * c.kernels.h;
             let (h, rho0, weight) = (c.kernels.h, params.rest_density, pbf.coarse.min(1.0));
-            scratch.coarse.correct(threads, store, Some(w), w.domain(), h, c.volume, rho0, weight, cap);
-            report = lambdas(threads, params, c, scratch, store, last, pbf.vorticity > 0.0);
+            let reach = scratch.coarse.correct(threads, store, Some(w), w.domain(), h, c.volume, rho0, weight, cap);
+            // The water it missed (walls cross its cells, or no surface) needs the rounds.
+            let more = pbf.unreached_iterations.saturating_sub(rounds) as f32 * (1.0 - reach).clamp(0.0, 1.0);
+            rounds += more.round() as u32;
+            report = lambdas(threads, params, c, scratch, store, iteration + 1 == rounds, pbf.vorticity > 0.0);
         }
+        iteration += 1;
     }
     // The pressure is the virial of the forces the corrections were, F_ij = m c_ij ∇W_ij V / Δt²
     // (V = m/ρ₀): p_i = (n_i / 2d) Σ_j (x_i − x_j)·F_ij with n_i = ρ_i/m and d = 2. At rest those
@@ -456,9 +465,34 @@ pub const MIN_DT_FRACTION: f32 = 64.0;
 #[cfg(test)]
 mod tests {
     use super::{CHEBYSHEV_DELAY, Chebyshev, Consts, MAX_CHEBYSHEV, PbfParams};
-    use crate::sim::catalog::builtin;
-    use crate::sim::physics::SolverKind;
+    use crate::sim::catalog::{POUR_PARTICLES, builtin, pour_scene};
+    use crate::sim::maze::{Maze, MazeSettings};
+    use crate::sim::physics::{Preset, SolverKind};
     use crate::sim::simulation::Simulation;
+
+    #[test]
+    fn water_the_coarse_correction_cannot_reach_gets_the_unreached_iterations() {
+        // The pour scene's channels are narrower than the coarse cells, so walls cross nearly
+        // all of them: with 2 iterations alone `open` leaves the poured water compressed.
+        // Mean compression over 3–5 s (measured: 5.9 % with 2 iterations, 0.07 % with up to 7).
+        let compression = |unreached: u32| {
+            let mut scene = pour_scene(&Maze::generate(&MazeSettings::default()), POUR_PARTICLES);
+            Preset::Open.apply(&mut scene.physics);
+            scene.physics.unreached_iterations = unreached;
+            let mut sim = Simulation::from_scene(&scene);
+            let mut sum = 0.0;
+            for frame in 0..300 {
+                sim.step(1.0 / 60.0);
+                if frame >= 180 {
+                    sum += sim.fluid.stats().mean_density_error / 120.0;
+                }
+            }
+            sum
+        };
+        let (without, with) = (compression(0), compression(7));
+        println!("pour scene under open: {without} with 2 iterations, {with} with up to 7");
+        assert!(without > 0.02 && with < 0.005, "{without} and {with}");
+    }
 
     #[test]
     fn chebyshev_weights_start_plain_and_rise_to_the_optimum() {
