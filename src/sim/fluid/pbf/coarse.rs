@@ -84,7 +84,8 @@ pub struct CoarseGrid {
 
 impl CoarseGrid {
     /// Moves every particle by `weight` ∇φ (at most `cap` metres) for the compression in
-    /// `store.density` (ρ₀ `rest_density`), over `domain` with cells of [`CELL`] `h`; `volume`
+    /// `store.density` (ρ₀ `rest_density`), over the domain of `walls` with cells of [`CELL`]
+    /// `h`, the cells `walls` cross taking no part; `volume`
     /// is a particle's share of area (m²). Leaves `weight` φ per particle in `at`, and returns
     /// the share of the particles it could move (those outside solid cells; 1 for none).
     #[allow(clippy::too_many_arguments)]
@@ -92,15 +93,14 @@ impl CoarseGrid {
         &mut self,
         threads: Threads,
         store: &mut ParticleStore,
-        walls: Option<&WallSet>,
-        domain: Aabb,
+        walls: &WallSet,
         h: f32,
         volume: f32,
         rest_density: f32,
         weight: f32,
         cap: f32,
     ) -> f32 {
-        self.lay_out(domain, h);
+        self.lay_out(walls.domain(), h);
         self.bin(store, rest_density);
         self.classify(walls, volume);
         self.solve();
@@ -159,14 +159,14 @@ impl CoarseGrid {
     }
 
     /// Water, air and solid cells, and the right-hand side of the solve.
-    fn classify(&mut self, walls: Option<&WallSet>, volume: f32) {
+    fn classify(&mut self, walls: &WallSet, volume: f32) {
         let full = (self.cell * self.cell / volume.max(1e-12)).max(1.0);
         for k in 0..self.kind.len() {
             self.fill[k] = self.count[k] / full;
             let (x, y) = ((k % self.nx) as f32, (k / self.nx) as f32);
             let min = self.origin + Vec2::new(x, y) * self.cell;
             let rect = Aabb { min, max: min + Vec2::splat(self.cell) };
-            self.kind[k] = if walls.is_some_and(|w| w.overlaps(rect)) {
+            self.kind[k] = if walls.overlaps(rect) {
                 Kind::Solid
             } else if self.fill[k] >= FILL {
                 Kind::Water
@@ -300,7 +300,6 @@ impl CoarseGrid {
         let reached = map_chunks2(threads, &mut store.pos[..], &mut at[..], |_, pos, at| {
             let mut reached = 0usize;
             for (p, a) in pos.iter_mut().zip(at.iter_mut()) {
-                *a = 0.0;
                 if grid.kind[grid.cell_of(*p)] == Kind::Solid {
                     continue;
                 }
@@ -368,11 +367,18 @@ mod tests {
         Aabb { min: Vec2::ZERO, max: Vec2::ONE }
     }
 
-    /// Corrects `store` once (weight 1, no cap to speak of) and returns each particle's move.
-    fn moves(store: &mut ParticleStore, walls: Option<&WallSet>) -> Vec<Vec2> {
+    /// The domain with `walls` in it, for this spacing.
+    fn wall_set(walls: Vec<Aabb>) -> WallSet {
+        let physics = crate::sim::physics::Physics { spacing: DX, ..Default::default() };
+        WallSet::for_physics(domain(), walls, &physics)
+    }
+
+    /// Corrects `store` once (weight 1, no cap to speak of) among `walls` and returns each
+    /// particle's move.
+    fn moves(store: &mut ParticleStore, walls: Vec<Aabb>) -> Vec<Vec2> {
         let before = store.pos.clone();
         let mut grid = CoarseGrid::default();
-        grid.correct(Threads::Single, store, walls, domain(), H, DX * DX, RHO0, 1.0, 10.0 * H);
+        grid.correct(Threads::Single, store, &wall_set(walls), H, DX * DX, RHO0, 1.0, 10.0 * H);
         store.pos.iter().zip(&before).map(|(a, b)| *a - *b).collect()
     }
 
@@ -383,7 +389,7 @@ mod tests {
         // interpolant between cell centres, so between centres y₀ and y₁ it is c (y₀ + y₁) / 2.
         let (c, depth) = (0.01, 0.5);
         let mut store = lattice(Aabb { min: Vec2::ZERO, max: Vec2::new(1.0, depth) }, c);
-        let moved = moves(&mut store, None);
+        let moved = moves(&mut store, vec![]);
         let cell = CELL * H;
         let mut checked = 0;
         for (p, u) in store.pos.iter().zip(&moved) {
@@ -402,20 +408,18 @@ mod tests {
     #[test]
     fn water_at_rest_density_does_not_move() {
         let mut store = lattice(Aabb { min: Vec2::ZERO, max: Vec2::new(1.0, 0.5) }, 0.0);
-        assert!(moves(&mut store, None).iter().all(|u| *u == Vec2::ZERO));
+        assert!(moves(&mut store, vec![]).iter().all(|u| *u == Vec2::ZERO));
     }
 
     #[test]
     fn water_with_no_surface_and_water_walls_cross_do_not_move() {
         // Filling the whole domain, the water has no surface to hold φ to zero: it is sealed.
         let mut full = lattice(domain(), 0.01);
-        assert!(moves(&mut full, None).iter().all(|u| *u == Vec2::ZERO));
+        assert!(moves(&mut full, vec![]).iter().all(|u| *u == Vec2::ZERO));
         // A wall across a tank: the cells it crosses take no part, so their particles stay.
         let wall = Aabb { min: Vec2::new(0.49, 0.0), max: Vec2::new(0.51, 0.3) };
-        let physics = crate::sim::physics::Physics { spacing: DX, ..Default::default() };
-        let walls = WallSet::for_physics(domain(), vec![wall], &physics);
         let mut tank = lattice(Aabb { min: Vec2::ZERO, max: Vec2::new(1.0, 0.5) }, 0.01);
-        let moved = moves(&mut tank, Some(&walls));
+        let moved = moves(&mut tank, vec![wall]);
         let near = wall.inflate(0.5 * DX);
         for (p, u) in tank.pos.iter().zip(&moved) {
             if (p.x - 0.5).abs() < 0.02 && p.y < 0.25 {
@@ -434,7 +438,7 @@ mod tests {
         let before = store.pos.clone();
         let mut grid = CoarseGrid::default();
         let cap = 0.25 * H;
-        grid.correct(Threads::Single, &mut store, None, domain(), H, DX * DX, RHO0, 1.0, cap);
+        grid.correct(Threads::Single, &mut store, &wall_set(vec![]), H, DX * DX, RHO0, 1.0, cap);
         for (a, b) in store.pos.iter().zip(&before) {
             assert!(a.is_finite() && (*a - *b).length() <= cap * 1.0001, "{b} -> {a}");
         }

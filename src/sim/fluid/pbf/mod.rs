@@ -323,7 +323,7 @@ fn solve_once(
             // density pass after it gives the next round λs for where the water now is.
             let cap = pbf.max_correction.max(0.0) * c.kernels.h;
             let (h, rho0, weight) = (c.kernels.h, params.rest_density, pbf.coarse.min(1.0));
-            let reach = scratch.coarse.correct(threads, store, Some(w), w.domain(), h, c.volume, rho0, weight, cap);
+            let reach = scratch.coarse.correct(threads, store, w, h, c.volume, rho0, weight, cap);
             // The water it missed (walls cross its cells, or no surface) needs the rounds.
             let more = pbf.unreached_iterations.saturating_sub(rounds) as f32 * (1.0 - reach).clamp(0.0, 1.0);
             rounds += more.round() as u32;
