@@ -242,10 +242,9 @@ impl Preset {
                 // The coarse correction holds the large-scale density, so two rounds clean up
                 // the rest. Held that well, the surge runs 2.8 % ahead of the experiment at
                 // T = 1.2 and 1.9 % behind at T = 3 with XSPH 0.9; the walls' grip centres that
-                // (+2.3 %, −2.4 %). A 1/60 s step halves the cost but leaves a maze's water,
-                // which the correction cannot reach, at twice its density. There, walls
-                // crossing its cells, the water gets `balanced`'s seven rounds with Chebyshev's
-                // ρ (which acts from the fourth round on, so not in the two of open water).
+                // (+2.3 %, −2.4 %). Water the correction cannot reach (walls crossing its cells)
+                // gets `balanced`'s seven rounds with Chebyshev's ρ, which acts from the fourth
+                // round on, so not in the two of open water (`docs/measurements.md`).
                 p.solver = SolverKind::Pbf;
                 p.iterations = 2;
                 p.unreached_iterations = 7;
