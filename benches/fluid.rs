@@ -10,11 +10,10 @@ use bevy::math::{Rect, UVec2};
 use bevy::tasks::{ComputeTaskPool, TaskPool};
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use mazeflow::sim::catalog::builtin;
-use mazeflow::sim::fluid::kernels::Kernels;
 use mazeflow::sim::fluid::particles::ParticleStore;
 use mazeflow::sim::fluid::threads::{CHUNK, Threads};
-use mazeflow::sim::fluid::wcsph::{DensityOut, compute_density, density_chunk};
-use mazeflow::sim::fluid::{Fluid, build_hash};
+use mazeflow::sim::fluid::wcsph::{DensityOut, Pass, compute_density, density_chunk};
+use mazeflow::sim::fluid::{Fluid, SubstepHost, build_hash};
 use mazeflow::sim::physics::SolverKind;
 use mazeflow::sim::simulation::Simulation;
 use mazeflow::view::splat::{FIELD_RANGE, Splat, WaterField};
@@ -66,12 +65,13 @@ fn density_pools(c: &mut Criterion) {
         build_hash(&mut sim.store, &mut sim.grid);
         let params = *sim.solver.params();
         group.throughput(Throughput::Elements(sim.store.len() as u64));
+        let exec = sim.exec();
         group.bench_function(BenchmarkId::new("rayon", n), |b| {
-            b.iter(|| compute_density(Threads::Rayon, &params, &sim.grid, Some(&sim.walls), &mut sim.store));
+            let pass = Pass::new(exec, &params, &sim.grid, Some(&sim.walls));
+            b.iter(|| compute_density(&pass, &mut sim.store));
         });
         group.bench_function(BenchmarkId::new("bevy_task_pool", n), |b| {
-            let kernels = Kernels::new(params.h);
-            let (params, hash, walls) = (&params, &sim.grid, Some(&sim.walls));
+            let pass = Pass::new(exec, &params, &sim.grid, Some(&sim.walls));
             let store = &mut sim.store;
             b.iter(|| {
                 let ParticleStore { pos, density, pressure, inv_density, pressure_term, .. } = &mut *store;
@@ -82,9 +82,9 @@ fn density_pools(c: &mut Criterion) {
                         .zip(pressure.chunks_mut(CHUNK))
                         .zip(inv_density.chunks_mut(CHUNK).zip(pressure_term.chunks_mut(CHUNK)));
                     for (k, ((density, pressure), (inv_density, pressure_term))) in outs.enumerate() {
-                        let kernels = &kernels;
+                        let pass = &pass;
                         let out = DensityOut { density, pressure, inv_density, pressure_term };
-                        s.spawn(async move { density_chunk(params, kernels, hash, walls, pos, k * CHUNK, out) });
+                        s.spawn(async move { density_chunk(pass, pos, k * CHUNK, out) });
                     }
                 });
             });

@@ -4,9 +4,12 @@
 //! `SIGMAS` (comma-separated, m and N/m) replace the drops' radii and tensions, `VISCOSITY`
 //! (Pa·s) and `SETTLE` (s) their viscosity and settling time.
 
+#[path = "../tests/drops/mod.rs"]
+mod drops;
+
+use drops::free_drop;
 use glam::Vec2;
 use mazeflow::sim::fluid::Fluid;
-use mazeflow::sim::fluid::tension::free_drop;
 use mazeflow::sim::fluid::{stats, wcsph};
 use mazeflow::sim::physics::Physics;
 

@@ -12,7 +12,6 @@ use mazeflow::sim::fluid::particles::ParticleStore;
 use mazeflow::sim::geom::Aabb;
 use mazeflow::sim::physics::{Physics, SolverKind};
 use mazeflow::sim::scene::Scene;
-use mazeflow::sim::walls::WallSet;
 
 /// Kinetic, compression and potential energy above the domain floor (J per metre of depth).
 fn total_energy(app: &App) -> f64 {
@@ -100,8 +99,7 @@ fn with_particles(points: &[(Vec2, Vec2)], edit: impl FnOnce(&mut Scene)) -> App
         store.push(p, v);
     }
     // The core computes the starting densities, so the energy bound counts their compression.
-    let walls = WallSet::for_physics(scene.domain, scene.walls.clone(), &scene.physics);
-    let fluid = Fluid::new(&scene.physics, walls, store);
+    let fluid = Fluid::new(&scene.physics, scene.domain, scene.walls.clone(), store);
     let mut app = app_for(&scene);
     app.world_mut().insert_resource(Particles(fluid.store));
     app

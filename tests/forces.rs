@@ -7,7 +7,6 @@ use mazeflow::sim::fluid::Fluid;
 use mazeflow::sim::fluid::particles::ParticleStore;
 use mazeflow::sim::geom::Aabb;
 use mazeflow::sim::physics::{Physics, SolverKind};
-use mazeflow::sim::walls::WallSet;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -28,7 +27,7 @@ fn block(side: f32, physics: Physics, vel: impl Fn(Vec2) -> Vec2) -> Fluid {
     }
     let physics = Physics { solver: SolverKind::Pbf, spacing: DX, gravity: Vec2::ZERO, ..physics };
     let domain = Aabb { min: Vec2::ZERO, max: Vec2::splat(side) };
-    Fluid::new(&physics, WallSet::for_physics(domain, vec![], &physics), store)
+    Fluid::new(&physics, domain, vec![], store)
 }
 
 /// For every particle, its neighbours within `reach` h (brute force: these stores are small).

@@ -3,14 +3,15 @@
 //! compression and σ times its outline together), and a round drop's pressure follows
 //! Laplace's law Δp = σ/R.
 
+mod drops;
+
+use drops::free_drop;
 use glam::Vec2;
 use mazeflow::sim::fluid::Fluid;
 use mazeflow::sim::fluid::particles::ParticleStore;
-use mazeflow::sim::fluid::tension::free_drop;
 use mazeflow::sim::fluid::{stats, wcsph};
 use mazeflow::sim::geom::Aabb;
 use mazeflow::sim::physics::{Physics, SolverKind};
-use mazeflow::sim::walls::WallSet;
 
 /// Spacing (m): the 0.3 m square is 30 × 30 particles.
 const DX: f32 = 0.01;
@@ -150,7 +151,7 @@ fn a_column_falling_at_the_top_tension_never_gains_energy() {
         ..Physics::default()
     };
     let domain = Aabb { min: Vec2::ZERO, max: Vec2::new(2.0, 1.5) };
-    let mut fluid = Fluid::new(&physics, WallSet::for_physics(domain, vec![], &physics), store);
+    let mut fluid = Fluid::new(&physics, domain, vec![], store);
     let n = fluid.store.len();
     let energy = |fluid: &Fluid| {
         let (s, params) = (fluid.stats(), fluid.solver.params());

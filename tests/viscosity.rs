@@ -12,7 +12,6 @@ use mazeflow::sim::fluid::Fluid;
 use mazeflow::sim::fluid::particles::ParticleStore;
 use mazeflow::sim::geom::Aabb;
 use mazeflow::sim::physics::{Physics, SolverKind};
-use mazeflow::sim::walls::WallSet;
 use std::f64::consts::PI;
 
 /// Half-width of the channel (m).
@@ -42,7 +41,7 @@ fn channel(physics: Physics) -> Fluid {
         Aabb { min: Vec2::new(0.0, 0.2), max: Vec2::new(0.05, 1.5) },
         Aabb { min: Vec2::new(0.15, 0.2), max: Vec2::new(0.2, 1.5) },
     ];
-    Fluid::new(&physics, WallSet::for_physics(domain, walls, &physics), store)
+    Fluid::new(&physics, domain, walls, store)
 }
 
 /// The exact downward speed (m/s) at offset `x` (m) from the centre line at time `t` (s).

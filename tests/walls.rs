@@ -246,14 +246,13 @@ fn water_in_layouts(seed: u64, layouts: usize) {
             physics.k_gas = 10f32.powf(rng.random_range(4.0..7.0));
         }
         physics.restitution = rng.random_range(0.0..1.0);
-        let walls = WallSet::for_physics(layout.domain, layout.walls.clone(), &physics);
         let mut store = ParticleStore::default();
         for _ in 0..rng.random_range(10..60) {
             if let Some((p, _)) = layout.open_point(&mut rng) {
                 store.push(p, velocity(&mut rng));
             }
         }
-        let mut fluid = Fluid::new(&physics, walls, store);
+        let mut fluid = Fluid::new(&physics, layout.domain, layout.walls.clone(), store);
         // The store is reordered every substep, so particles are followed as the count in each
         // region: one leaving its region changes two counts.
         let counts = |fluid: &Fluid| {

@@ -7,8 +7,9 @@
 # (run after it, the page fails in WebAssembly.Table.set; run before, wasm-bindgen panics).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$HOME/.cache/mazeflow-target}"
 target=wasm32-unknown-unknown
+# Wherever CARGO_TARGET_DIR or cargo's configuration puts the target dir.
+target_dir=$(cargo metadata --format-version 1 --no-deps | sed -n 's/.*"target_directory":"\([^"]*\)".*/\1/p')
 
 if command -v rustup >/dev/null && ! rustup target list --installed | grep -qx "$target"; then
     rustup target add "$target"
@@ -30,7 +31,7 @@ rm -rf "$dist"
 mkdir -p "$dist"
 wasm-bindgen --target web --no-typescript --remove-name-section --remove-producers-section \
     --out-dir "$dist" --out-name mazeflow \
-    "$CARGO_TARGET_DIR/$target/web/mazeflow.wasm"
+    "$target_dir/$target/web/mazeflow.wasm"
 cp web/index.html "$dist/"
 raw=$(stat -c %s "$dist/mazeflow_bg.wasm")
 gz=$(gzip -9 -c "$dist/mazeflow_bg.wasm" | wc -c)

@@ -10,7 +10,6 @@ import { chromium } from 'playwright-core';
 import { execFileSync } from 'node:child_process';
 import { existsSync, statSync } from 'node:fs';
 import { createServer } from 'node:http';
-import { homedir } from 'node:os';
 import { readFile, writeFile } from 'node:fs/promises';
 import { extname, join, normalize } from 'node:path';
 import { fileURLToPath } from 'node:url';
@@ -18,8 +17,18 @@ import { fileURLToPath } from 'node:url';
 const dist = fileURLToPath(new URL('./dist/', import.meta.url));
 const chromiumPath = process.env.CHROMIUM ?? '/usr/bin/chromium';
 // The native binary the browser's run is compared with: MAZEFLOW_BIN, else the newer of the
-// release and the debug build in the target dir.
-const targetDir = process.env.CARGO_TARGET_DIR ?? join(homedir(), '.cache/mazeflow-target');
+// release and the debug build in cargo's target dir (wherever CARGO_TARGET_DIR or cargo's
+// configuration puts it, as `cargo metadata` says), which `cargo run` and `cargo test` built.
+const repo = fileURLToPath(new URL('..', import.meta.url));
+function cargoTargetDir() {
+  try {
+    const meta = execFileSync('cargo', ['metadata', '--format-version', '1', '--no-deps'], { cwd: repo, encoding: 'utf8' });
+    return JSON.parse(meta).target_directory;
+  } catch {
+    return join(repo, 'target');
+  }
+}
+const targetDir = cargoTargetDir();
 const nativeBin =
   process.env.MAZEFLOW_BIN ??
   [join(targetDir, 'release/mazeflow'), join(targetDir, 'debug/mazeflow')]

@@ -175,7 +175,7 @@ fn trade_command(counts: &[usize], out: &Path) -> Result<(), String> {
     if !out.is_dir() {
         return Err(format!("--out must be an existing directory, got '{}'", out.display()));
     }
-    let configs = trade::default_configs(counts);
+    let configs = trade::default_configs(counts)?;
     let mut rows = Vec::with_capacity(configs.len());
     for (k, config) in configs.iter().enumerate() {
         let row = trade::run(config)?;

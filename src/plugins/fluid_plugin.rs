@@ -1,24 +1,26 @@
 //! `FluidPlugin`: the fluid as Bevy resources, stepped by the core's stages as systems.
 //!
-//! Each fixed step, the [`SimulationSystems::Sync`] systems hand the solver the config and the
-//! collider the [`Wall`] entities (only when they changed), then [`SimulationSystems::Substeps`]
-//! runs the [`FluidSubstep`] schedule as many times as the stable bound asks. That schedule holds
-//! one system per [`FluidSystems`] stage, each lending the resources to the core's
-//! [`StageParts::run`]: the code the core driver and the benchmarks run.
+//! Each fixed step, the [`SimulationSystems::Sync`] system hands the core's one sync
+//! ([`StageParts::sync`]) the config and, when they changed, the [`Wall`] entities and the domain;
+//! then [`SimulationSystems::Substeps`] runs the core's one substep loop ([`fluid::step`]) over
+//! the resources, a substep being the [`FluidSubstep`] schedule: one system per [`FluidSystems`]
+//! stage, each lending the resources to the core's [`StageParts::run`]. The code the core driver
+//! and the benchmarks run.
 
 use super::SimulationSystems;
 use crate::sim::fluid::grid::SpatialHash;
 use crate::sim::fluid::particles::ParticleStore;
+use crate::sim::fluid::simd::Lanes;
 use crate::sim::fluid::solver::Solver;
 use crate::sim::fluid::stats::FluidStats;
-use crate::sim::fluid::threads::Threads;
+use crate::sim::fluid::threads::{Exec, Threads};
 use crate::sim::fluid::timestep::SubstepClock;
-use crate::sim::fluid::{Counters, StageParts};
+use crate::sim::fluid::{self, Counters, StageParts, SubstepHost};
 use crate::sim::geom::Aabb;
 use crate::sim::physics::Physics;
 use crate::sim::walls::WallSet;
 use bevy::ecs::schedule::{ScheduleLabel, SingleThreadedExecutor};
-use bevy::ecs::system::SystemParam;
+use bevy::ecs::system::{SystemParam, SystemState};
 use bevy::platform::time::Instant;
 use bevy::prelude::*;
 
@@ -76,6 +78,11 @@ pub struct FluidClock(pub SubstepClock);
 #[derive(Resource, Default, Debug, Clone, Copy, Deref, DerefMut)]
 pub struct SimThreads(pub Threads);
 
+/// Vector instructions the passes use (results are identical either way). Default: the widest
+/// the CPU has ([`Lanes::detect`]).
+#[derive(Resource, Default, Debug, Clone, Copy, Deref, DerefMut)]
+pub struct SimLanes(pub Lanes);
+
 /// Running totals of the simulation, and the wall-clock time its substep loop took.
 #[derive(Resource, Default, Debug, Clone, Copy, Deref, DerefMut)]
 pub struct FluidCounters {
@@ -99,11 +106,12 @@ impl Plugin for FluidPlugin {
             .insert_resource(domain)
             .insert_resource(FluidSolver(Solver::new(&physics)))
             .insert_resource(NeighborGrid(SpatialHash::new(domain.0, physics.h())))
-            .insert_resource(WallCollider(WallSet::for_physics(domain.0, vec![], &physics)))
+            .insert_resource(WallCollider(WallSet::for_fluid(domain.0, vec![], physics.spacing, physics.h())))
             .init_resource::<Particles>()
             .init_resource::<FluidClock>()
             .init_resource::<FluidCounters>()
             .init_resource::<SimThreads>()
+            .init_resource::<SimLanes>()
             // The stages are a strict chain run thousands of times a second: the multi-threaded
             // executor would only add hand-offs (the passes parallelise inside themselves).
             .add_schedule({
@@ -140,35 +148,40 @@ impl Plugin for FluidPlugin {
     }
 }
 
-/// The resources a stage works on, lent to the core as [`StageParts`].
+/// The resources a stage and the sync work on, lent to the core as [`StageParts`].
 #[derive(SystemParam)]
 pub struct FluidParts<'w> {
     threads: Res<'w, SimThreads>,
+    lanes: Res<'w, SimLanes>,
     particles: ResMut<'w, Particles>,
     solver: ResMut<'w, FluidSolver>,
     grid: ResMut<'w, NeighborGrid>,
-    walls: Res<'w, WallCollider>,
+    walls: ResMut<'w, WallCollider>,
     clock: ResMut<'w, FluidClock>,
     counters: ResMut<'w, FluidCounters>,
 }
 
 impl FluidParts<'_> {
-    /// Runs one stage of the core.
-    fn run(&mut self, stage: FluidSystems) {
+    /// The resources as the core's [`StageParts`].
+    fn parts(&mut self) -> StageParts<'_> {
         StageParts {
-            threads: self.threads.0,
+            exec: Exec { threads: self.threads.0, lanes: self.lanes.0 },
             store: &mut self.particles.0,
             solver: &mut self.solver.0,
             grid: &mut self.grid.0,
-            walls: &self.walls.0,
+            walls: &mut self.walls.0,
             clock: &mut self.clock.0,
             counters: &mut self.counters.counts,
         }
-        .run(stage);
+    }
+
+    /// Runs one stage of the core.
+    fn run(&mut self, stage: FluidSystems) {
+        self.parts().run(stage);
     }
 }
 
-/// What the sync step reads and rebuilds.
+/// What the sync step reads besides the fluid's resources.
 #[derive(SystemParam)]
 struct SyncParams<'w, 's> {
     config: ResMut<'w, FluidConfig>,
@@ -176,58 +189,49 @@ struct SyncParams<'w, 's> {
     walls: Query<'w, 's, &'static Wall>,
     changed: Query<'w, 's, (), Changed<Wall>>,
     removed: RemovedComponents<'w, 's, Wall>,
-    solver: ResMut<'w, FluidSolver>,
-    grid: ResMut<'w, NeighborGrid>,
-    collider: ResMut<'w, WallCollider>,
-    particles: ResMut<'w, Particles>,
-    counters: ResMut<'w, FluidCounters>,
+    fluid: FluidParts<'w>,
 }
 
-/// Hands the solver a changed config (clamped, and the clamp written back), lays the grid out
-/// again when h or the domain changed, and rebuilds the collider when the walls, the domain or
-/// the layout changed, moving out any particle a new wall covers.
+/// Hands the core's sync a changed config (the clamp written back) and, when the walls or the
+/// domain changed, the walls and domain: the grid and collider are laid out again as needed and
+/// any particle a new wall covers is moved out.
 fn sync(mut p: SyncParams) {
-    let old = *p.solver.physics();
-    if p.config.is_changed() {
-        let clamped = p.config.clamped();
-        if clamped != p.config.0 {
-            p.config.0 = clamped;
-        }
-        p.solver.configure(&clamped);
+    let walls_changed = !p.changed.is_empty() || p.removed.read().count() > 0 || p.domain.is_changed();
+    if !p.config.is_changed() && !walls_changed {
+        return;
     }
-    let physics = *p.solver.physics();
-    let relaid = physics.h() != old.h() || physics.spacing != old.spacing;
-    if relaid || p.domain.is_changed() {
-        p.grid.configure(p.domain.0, physics.h());
-    }
-    let walls_changed = !p.changed.is_empty() || p.removed.read().count() > 0;
-    if relaid || walls_changed || p.domain.is_changed() {
-        let rects = p.walls.iter().map(|w| w.0).collect();
-        let set = WallSet::for_physics(p.domain.0, rects, &physics);
-        let moved = set.relocate(&mut p.particles.0);
-        p.counters.walls_installed(moved);
-        p.collider.0 = set;
+    let walls = walls_changed.then(|| (p.domain.0, p.walls.iter().map(|w| w.0).collect()));
+    let taken = p.fluid.parts().sync(&p.config.0, walls);
+    if taken != p.config.0 {
+        p.config.0 = taken;
     }
 }
 
-/// Runs [`FluidSubstep`] until the frame's step is covered or the substep cap binds.
-fn run_substeps(world: &mut World) {
+/// The App as the core's substep loop sees it: the resources, lent through a cached
+/// [`SystemState`], and a substep that runs the [`FluidSubstep`] schedule.
+struct AppHost<'a> {
+    world: &'a mut World,
+    state: &'a mut SystemState<FluidParts<'static>>,
+}
+
+impl SubstepHost for AppHost<'_> {
+    fn with_parts<R>(&mut self, f: impl FnOnce(&mut StageParts) -> R) -> R {
+        // FluidPlugin inserts every resource FluidParts names, and nothing removes them.
+        let mut fluid = self.state.get_mut(self.world).expect("the fluid's resources are in the world");
+        f(&mut fluid.parts())
+    }
+
+    fn substep(&mut self) {
+        self.world.run_schedule(FluidSubstep);
+    }
+}
+
+/// Runs the core's substep loop over the resources for the frame's step, timing it.
+fn run_substeps(world: &mut World, state: &mut SystemState<FluidParts<'static>>) {
     let step = world.resource::<Time>().delta_secs();
-    let physics = *world.resource::<FluidSolver>().physics();
-    world.resource_mut::<FluidClock>().begin(step, physics.min_substeps, physics.max_substeps);
     let started = Instant::now();
-    let threads = world.resource::<SimThreads>().0;
-    threads.run(|| {
-        while world.resource::<FluidClock>().wants_more() {
-            world.run_schedule(FluidSubstep);
-            let n = world.resource::<Particles>().len();
-            world.resource_mut::<FluidCounters>().count_substep(n);
-        }
-    });
-    let clock = world.resource::<FluidClock>().0;
-    let mut counters = world.resource_mut::<FluidCounters>();
-    counters.count_step(&clock);
-    counters.wall_seconds += started.elapsed().as_secs_f64();
+    fluid::step(&mut AppHost { world, state }, step);
+    world.resource_mut::<FluidCounters>().wall_seconds += started.elapsed().as_secs_f64();
 }
 
 /// Measures the fluid now (densities from the last substep).

@@ -50,14 +50,14 @@ macro_rules! scheduled_plugin {
 pub(crate) use scheduled_plugin;
 
 /// What one fixed step of the simulation runs, chained in the plugins' schedule:
-/// 1. `Edit`: requested changes to the scene take shape (a regenerated maze's walls);
+/// 1. `Edit`: the player's inputs take effect (pointer tools, a regenerated maze's walls);
 /// 2. `Sync`: the solver takes the config and the collider the walls (a particle a new wall
 ///    covers is moved out);
 /// 3. `Sources`: sinks drain, then emitters pour;
 /// 4. `Substeps`: the [`FluidSubstep`] schedule, as many times as the stable bound asks.
 #[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum SimulationSystems {
-    /// 1. Scene edits.
+    /// 1. Player inputs and scene edits.
     Edit,
     /// 2. Config and walls into the solver.
     Sync,
@@ -85,6 +85,6 @@ impl PluginGroup for MazeflowPlugins {
             .add(FluidPlugin::new(self.schedule))
             .add(ScenePlugin::new(self.schedule))
             .add(MazePlugin::new(self.schedule))
-            .add(ToolPlugin)
+            .add(ToolPlugin::new(self.schedule))
     }
 }

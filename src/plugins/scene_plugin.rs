@@ -8,6 +8,7 @@ use super::SimulationSystems;
 use super::fluid_plugin::{
     FluidClock, FluidConfig, FluidCounters, FluidDomain, FluidSolver, NeighborGrid, Particles, Wall, WallCollider,
 };
+use super::tool_plugin::Tools;
 use crate::sim::scene::Scene;
 use crate::sim::scene::sources::Sources;
 use crate::sim::simulation::Simulation;
@@ -32,8 +33,8 @@ impl Plugin for ScenePlugin {
     }
 }
 
-/// Replaces whatever the world holds with `scene`: config, domain, walls, particles, solver and
-/// sources, exactly as the core's [`Simulation::from_scene`] builds them.
+/// Replaces whatever the world holds with `scene`: config, domain, walls, particles, solver,
+/// sources and tools, exactly as the core's [`Simulation::from_scene`] builds them.
 pub fn load_scene(world: &mut World, scene: &Scene) {
     let mut old = world.query_filtered::<Entity, With<Wall>>();
     let old: Vec<Entity> = old.iter(world).collect();
@@ -43,7 +44,7 @@ pub fn load_scene(world: &mut World, scene: &Scene) {
     for w in &scene.walls {
         world.spawn((Name::new("wall"), Wall(*w)));
     }
-    let Simulation { fluid, sources } = Simulation::from_scene(scene);
+    let Simulation { fluid, sources, tools } = Simulation::from_scene(scene);
     world.insert_resource(FluidConfig(*fluid.solver.physics()));
     world.insert_resource(FluidDomain(scene.domain));
     world.insert_resource(Particles(fluid.store));
@@ -53,6 +54,7 @@ pub fn load_scene(world: &mut World, scene: &Scene) {
     world.insert_resource(FluidClock(fluid.clock));
     world.insert_resource(FluidCounters::default());
     world.insert_resource(SceneSources(sources));
+    world.insert_resource(Tools(tools));
     world.insert_resource(ActiveScene(scene.clone()));
 }
 

@@ -62,3 +62,17 @@ impl Aabb {
         self.min.is_finite() && self.max.is_finite() && self.min.x <= self.max.x && self.min.y <= self.max.y
     }
 }
+
+/// The cell `(x, y)` of a uniform grid of `cells` (each at least 1) with its lower-left corner
+/// at `origin` and `inv_cell` cells per metre that holds `p`. Points outside the grid, and NaN,
+/// land in the nearest edge cell.
+#[inline]
+pub fn clamped_cell(p: Vec2, origin: Vec2, inv_cell: f32, cells: (usize, usize)) -> (usize, usize) {
+    let q = (p - origin) * inv_cell;
+    // Truncation is floor at q ≥ 0, and `max` sends negatives and NaN to 0 first, with no libm
+    // floor call. Clamped to the last cell as a float first, the conversions are 32-bit ones,
+    // cheaper than `as usize`'s 64-bit saturation; every grid here caps its cells far below 2²⁴
+    // a side, so every cell index is a float exactly.
+    let last = |n: usize| (n.max(1) - 1) as u32 as f32;
+    (q.x.max(0.0).min(last(cells.0)) as u32 as usize, q.y.max(0.0).min(last(cells.1)) as u32 as usize)
+}

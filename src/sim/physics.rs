@@ -1,12 +1,11 @@
 //! The physics of a scene: every setting the solver reads, with one set of bounds. A scene file's
-//! `physics:` section, the command line, the panel and the solver all use this one type.
+//! `physics:` section, the command line, the panel, the sweep and the solver all use this one
+//! type; the solver derives what it computes with from it (`fluid::params`). Presets and
+//! materials are data: the settings they set ([`PhysicsPatch`]), and nothing else.
+//!
+//! The bottom of the core: it imports only [`super::settings`].
 
-use super::fluid::kernels::{DensityCore, Kernels};
-use super::fluid::pbf::{MAX_CHEBYSHEV, PbfParams};
-use super::fluid::tension::Outline;
-use super::fluid::wcsph::{SphParams, lattice_scale};
 use super::settings::{ANY, Choice, choice_setting, settings};
-use super::walls::WallResponse;
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
 
@@ -38,6 +37,9 @@ choice_setting!(SolverKind);
 /// Most substeps per fixed step a scene may ask for.
 pub const MAX_SUBSTEPS: u32 = 1_000_000;
 
+/// The largest Chebyshev ρ (1): past it a tank at rest boils (`docs/measurements.md`).
+pub const MAX_CHEBYSHEV: f32 = 0.95;
+
 settings! {
     /// Every setting the solver reads, in SI units. Unset fields in a scene file take their
     /// default; a value outside its bounds is refused when a scene loads and clamped when set at
@@ -45,7 +47,7 @@ settings! {
     #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
     #[cfg_attr(feature = "app", derive(bevy::reflect::Reflect))]
     #[serde(default, deny_unknown_fields)]
-    pub struct Physics / PhysicsBounds, section "physics" {
+    pub struct Physics / PhysicsBounds / PhysicsPatch, section "physics" {
         /// The solver: `wcsph` or `pbf`.
         pub solver: SolverKind = SolverKind::Wcsph, bounds ANY;
         /// Particle spacing dx (m): the resolution; sets h and the particle mass.
@@ -72,8 +74,15 @@ settings! {
         pub iterations: u32 = 4, bounds 0..=100;
         /// PBF: relaxation ε as a fraction of a full lattice's Σ|∇C|² (1): larger is softer.
         pub relaxation: f32 = 0.01, bounds 1e-6..=10.0;
+        /// PBF: strength k of the tensile-instability correction s_corr (1), against a full
+        /// lattice's Σ|∇C|², so k = 0.1 pushes a pair at 0.2 h apart as a 10 % compression would;
+        /// 0 lets the free surface clump.
+        pub scorr: f32 = 0.1, bounds 0.0..=1.0;
         /// PBF: XSPH viscosity c (1), PBF's only dissipation.
         pub xsph: f32 = 0.1, bounds 0.0..=1.0;
+        /// PBF: the share of XSPH the walls take, as fluid at rest behind them (1; 0 = free
+        /// slip, 1 = the walls drag as water would).
+        pub wall_xsph: f32 = 1.0, bounds 0.0..=1.0;
         /// PBF: vorticity confinement ε_ω (1, scaled by the kernel gradient; 0 = off). Beyond 1
         /// it pumps a vortex's energy up tenfold and more.
         pub vorticity: f32 = 0.0, bounds 0.0..=1.0;
@@ -126,68 +135,26 @@ impl Physics {
     pub fn h(&self) -> f32 {
         self.smoothing_ratio * self.spacing
     }
-
-    /// The SPH parameters: h = ratio · dx, with the particle mass calibrated so a filled lattice
-    /// sits exactly at the rest density, and the pressure force so the lattice recovers a
-    /// pressure gradient exactly.
-    pub fn sph_params(&self) -> SphParams {
-        let (dx, h) = (self.spacing, self.h());
-        let kernels = Kernels::new(h);
-        SphParams {
-            h,
-            mass: self.rest_density * dx * dx / kernels.lattice_density_sum(dx),
-            rest_density: self.rest_density,
-            k_gas: self.k_gas,
-            gamma: self.gamma,
-            viscosity: self.viscosity,
-            surface_tension: self.surface_tension,
-            gravity: self.gravity,
-            outline: Outline::new(dx),
-            viscosity_scale: lattice_scale(kernels.lattice_viscosity_moment(dx)),
-            core: DensityCore::new(&kernels, dx),
-            pressure_scale: lattice_scale(kernels.lattice_poly6_moment(dx)),
-        }
-    }
-
-    /// The PBF settings.
-    pub fn pbf_params(&self) -> PbfParams {
-        PbfParams {
-            iterations: self.iterations,
-            relaxation: self.relaxation,
-            xsph: self.xsph,
-            vorticity: self.vorticity,
-            chebyshev: self.chebyshev,
-            coarse: self.coarse,
-            unreached_iterations: self.unreached_iterations,
-            max_dt: self.max_dt,
-            cfl: self.cfl,
-            ..PbfParams::default()
-        }
-    }
-
-    /// How particles respond to a wall hit.
-    pub fn wall_response(&self) -> WallResponse {
-        WallResponse { restitution: self.restitution, friction: self.friction }
-    }
 }
 
-/// Named points on the measured speed/accuracy front (`mazeflow trade`, `docs/measurements.md`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+/// Named points on the measured speed/accuracy front (`mazeflow trade`, `docs/results.md`).
+/// Each is data: [`Preset::patch`] lists every setting it sets, which are all its figures depend
+/// on, and applying it changes nothing else.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[cfg_attr(feature = "app", derive(bevy::reflect::Reflect, clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Preset {
-    /// PBF, 2 iterations, substeps up to 1/120 s: the cheapest run on the front.
+    /// PBF, 2 plain iterations, substeps up to 1/120 s: the cheapest run on the front.
     Fast,
-    /// PBF, 7 iterations with Chebyshev's ρ 0.95, substeps up to 1/120 s and CFL 1.2, XSPH 0.3:
-    /// the 8k dam break within 3 % of Martin & Moyce under 2 % mean density error.
+    /// PBF, 7 iterations with Chebyshev's ρ 0.95, substeps up to 1/120 s at CFL 1.2, XSPH 0.3:
+    /// the dam break close to Martin & Moyce under 2 % mean density error.
     Balanced,
-    /// WCSPH at full stiffness: about 0.1 % density error at thirty times `balanced`'s cost.
+    /// WCSPH at full stiffness: the least compression, at many times `balanced`'s cost.
     Accurate,
     /// PBF, 2 iterations after the coarse-grid correction, substeps up to 1/120 s at CFL 2,
-    /// XSPH 0.9, wall friction 0.3: the 8k dam break within 3 % of Martin & Moyce at 0.23 %
-    /// density error in about half `balanced`'s time. Water the correction cannot reach (in a
-    /// maze, whose channels are narrower than its cells) gets up to `balanced`'s 7 iterations
-    /// with Chebyshev's ρ 0.95.
+    /// XSPH 0.9, wall friction 0.3: open water held as well as `balanced` in less time. Water
+    /// the correction cannot reach (a maze's channels are narrower than its cells) gets up to
+    /// `balanced`'s 7 iterations with Chebyshev's ρ 0.95.
     Open,
 }
 
@@ -206,60 +173,62 @@ impl Choice for Preset {
 
 choice_setting!(Preset);
 
+/// The PBF settings every PBF preset sets, at the defaults' values: a preset's figures depend on
+/// all of them, so none may be left over from what was set before.
+const PBF_BASE: PhysicsPatch = PhysicsPatch {
+    solver: Some(SolverKind::Pbf),
+    iterations: Some(4),
+    max_dt: Some(1.0 / 120.0),
+    cfl: Some(1.0),
+    xsph: Some(0.1),
+    chebyshev: Some(0.0),
+    coarse: Some(0.0),
+    unreached_iterations: Some(0),
+    friction: Some(0.0),
+    ..PhysicsPatch::NONE
+};
+
 impl Preset {
-    /// Sets the fields this preset chooses; everything else is left as it was. Every preset
-    /// sets the walls' friction, which its measured figures depend on.
-    pub fn apply(self, p: &mut Physics) {
-        let d = Physics::default();
-        p.friction = d.friction;
+    /// The settings this preset sets: every one its measured figures depend on.
+    pub const fn patch(self) -> PhysicsPatch {
         match self {
-            Self::Fast => {
-                p.solver = SolverKind::Pbf;
-                p.iterations = 2;
-                p.max_dt = 1.0 / 120.0;
-                p.cfl = d.cfl;
-                p.xsph = d.xsph;
-                p.chebyshev = d.chebyshev;
-                p.coarse = d.coarse;
-                p.unreached_iterations = d.unreached_iterations;
-            }
-            Self::Balanced => {
-                // Chebyshev's extrapolation holds the density as well as 14 plain iterations for
-                // 60 % of their instructions; at its largest ρ the same seven iterations hold
-                // substeps a fifth longer (CFL 1.2) for 13 % fewer instructions. XSPH is PBF's
-                // only dissipation: at 0.1 the surge runs 3.6 % ahead of the experiment, at 0.3
-                // within 0.5 % (`docs/measurements.md`).
-                p.solver = SolverKind::Pbf;
-                p.iterations = 7;
-                p.chebyshev = MAX_CHEBYSHEV;
-                p.max_dt = d.max_dt;
-                p.cfl = 1.2;
-                p.xsph = 0.3;
-                p.coarse = d.coarse;
-                p.unreached_iterations = d.unreached_iterations;
-            }
-            Self::Open => {
-                // The coarse correction holds the large-scale density, so two rounds clean up
-                // the rest. Held that well, the surge runs 2.8 % ahead of the experiment at
-                // T = 1.2 and 1.9 % behind at T = 3 with XSPH 0.9; the walls' grip centres that
-                // (+2.3 %, −2.4 %). Water the correction cannot reach (walls crossing its cells)
-                // gets `balanced`'s seven rounds with Chebyshev's ρ, which acts from the fourth
-                // round on, so not in the two of open water (`docs/measurements.md`).
-                p.solver = SolverKind::Pbf;
-                p.iterations = 2;
-                p.unreached_iterations = 7;
-                p.chebyshev = MAX_CHEBYSHEV;
-                p.max_dt = d.max_dt;
-                p.cfl = 2.0;
-                p.xsph = 0.9;
-                p.coarse = 1.0;
-                p.friction = 0.3;
-            }
-            Self::Accurate => {
-                p.solver = SolverKind::Wcsph;
-                p.k_gas = d.k_gas;
-            }
+            Self::Fast => PhysicsPatch { iterations: Some(2), ..PBF_BASE },
+            // Chebyshev's extrapolation holds the density as well as twice the plain
+            // iterations; at its largest ρ the same seven hold substeps a fifth longer. XSPH is
+            // PBF's only dissipation, and 0.3 keeps the surge on the experiment's pace.
+            Self::Balanced => PhysicsPatch {
+                iterations: Some(7),
+                chebyshev: Some(MAX_CHEBYSHEV),
+                cfl: Some(1.2),
+                xsph: Some(0.3),
+                ..PBF_BASE
+            },
+            // The coarse correction holds the large-scale density, so two rounds clean up the
+            // rest; water it cannot reach gets `balanced`'s seven rounds with Chebyshev's ρ,
+            // which acts from the fourth round on, so not in the two of open water. Held that
+            // well the surge leads early and lags late; the walls' grip centres that.
+            Self::Open => PhysicsPatch {
+                iterations: Some(2),
+                unreached_iterations: Some(7),
+                chebyshev: Some(MAX_CHEBYSHEV),
+                cfl: Some(2.0),
+                xsph: Some(0.9),
+                coarse: Some(1.0),
+                friction: Some(0.3),
+                ..PBF_BASE
+            },
+            Self::Accurate => PhysicsPatch {
+                solver: Some(SolverKind::Wcsph),
+                k_gas: Some(5.7e5),
+                friction: Some(0.0),
+                ..PhysicsPatch::NONE
+            },
         }
+    }
+
+    /// Sets the settings of [`Self::patch`]; nothing else changes.
+    pub fn apply(self, p: &mut Physics) {
+        self.patch().apply(p);
     }
 }
 
@@ -268,30 +237,33 @@ impl Preset {
 pub struct Material {
     /// Shown on the button.
     pub name: &'static str,
-    /// WCSPH stiffness k_gas (Pa).
-    pub k_gas: f32,
-    /// WCSPH viscosity μ (Pa·s).
-    pub viscosity: f32,
-    /// PBF XSPH viscosity (1).
-    pub xsph: f32,
-    /// PBF relaxation (1): larger is softer.
-    pub relaxation: f32,
+    /// What it sets: WCSPH's stiffness and viscosity, PBF's XSPH and relaxation.
+    pub patch: PhysicsPatch,
+}
+
+/// A material's settings: k_gas (Pa), viscosity (Pa·s), XSPH (1) and relaxation (1).
+const fn material(name: &'static str, k_gas: f32, viscosity: f32, xsph: f32, relaxation: f32) -> Material {
+    let patch = PhysicsPatch {
+        k_gas: Some(k_gas),
+        viscosity: Some(viscosity),
+        xsph: Some(xsph),
+        relaxation: Some(relaxation),
+        ..PhysicsPatch::NONE
+    };
+    Material { name, patch }
 }
 
 impl Material {
     /// The panel's materials.
     pub const ALL: [Material; 3] = [
-        Material { name: "water", k_gas: 3.0e5, viscosity: 5.0, xsph: 0.1, relaxation: 0.01 },
-        Material { name: "honey", k_gas: 3.0e5, viscosity: 150.0, xsph: 0.6, relaxation: 0.01 },
-        Material { name: "soft", k_gas: 1.0e5, viscosity: 5.0, xsph: 0.1, relaxation: 0.2 },
+        material("water", 3.0e5, 5.0, 0.1, 0.01),
+        material("honey", 3.0e5, 150.0, 0.6, 0.01),
+        material("soft", 1.0e5, 5.0, 0.1, 0.2),
     ];
 
-    /// Sets the fields this material chooses.
+    /// Sets the settings this material chooses; nothing else changes.
     pub fn apply(&self, p: &mut Physics) {
-        p.k_gas = self.k_gas;
-        p.viscosity = self.viscosity;
-        p.xsph = self.xsph;
-        p.relaxation = self.relaxation;
+        self.patch.apply(p);
     }
 }
 
@@ -356,7 +328,9 @@ mod tests {
                 restitution: f(&b.restitution),
                 friction: f(&b.friction),
                 relaxation: f(&b.relaxation),
+                scorr: f(&b.scorr),
                 xsph: f(&b.xsph),
+                wall_xsph: f(&b.wall_xsph),
                 vorticity: f(&b.vorticity),
                 chebyshev: f(&b.chebyshev),
                 coarse: f(&b.coarse),
@@ -393,36 +367,58 @@ mod tests {
     }
 
     #[test]
-    fn the_calibrated_mass_puts_an_interior_lattice_at_the_rest_density() {
-        // Measured by the density pass itself, not by the formula that set the mass.
-        use crate::sim::fluid::grid::SpatialHash;
-        use crate::sim::fluid::particles::ParticleStore;
-        use crate::sim::fluid::threads::Threads;
-        use crate::sim::fluid::wcsph::compute_density;
-        use crate::sim::geom::Aabb;
-        for ratio in [1.5, 2.0, 3.0] {
-            let p = Physics { spacing: 0.02, smoothing_ratio: ratio, ..Physics::default() };
-            let params = p.sph_params();
-            let mut store = ParticleStore::default();
-            for j in 0..30 {
-                for i in 0..30 {
-                    store.push(Vec2::new(i as f32 + 0.5, j as f32 + 0.5) * p.spacing, Vec2::ZERO);
+    fn a_preset_sets_what_its_patch_lists_and_nothing_else() {
+        // Start from every field away from its default, so a preset that quietly reset an
+        // unlisted field would show.
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        for _ in 0..50 {
+            let b = Physics::BOUNDS;
+            let mut f = |r: &std::ops::RangeInclusive<f32>| value(&mut rng, *r.start(), *r.end(), false);
+            let start = Physics {
+                xsph: f(&b.xsph),
+                relaxation: f(&b.relaxation),
+                vorticity: f(&b.vorticity),
+                k_gas: f(&b.k_gas),
+                viscosity: f(&b.viscosity),
+                scorr: f(&b.scorr),
+                wall_xsph: f(&b.wall_xsph),
+                friction: f(&b.friction),
+                coarse: f(&b.coarse),
+                ..Physics::default()
+            };
+            for preset in Preset::ALL {
+                let mut p = start;
+                preset.apply(&mut p);
+                let changed = PhysicsPatch::diff(&start, &p).fields();
+                let listed = preset.patch().fields();
+                assert!(changed.iter().all(|f| listed.contains(f)), "{preset} changed {changed:?}, lists {listed:?}");
+                // The PBF presets all set the same settings, so one after another lands where
+                // it would alone: no measured point depends on what was set before.
+                let pbf = |p: &Preset| p.patch().solver == Some(SolverKind::Pbf);
+                if pbf(preset) {
+                    for before in Preset::ALL.iter().copied().filter(pbf) {
+                        let mut q = start;
+                        before.apply(&mut q);
+                        preset.apply(&mut q);
+                        assert_eq!(PhysicsPatch::diff(&p, &q), PhysicsPatch::NONE, "{preset} after {before}");
+                    }
                 }
             }
-            let bounds = Aabb { min: Vec2::ZERO, max: Vec2::splat(30.0 * p.spacing) };
-            let mut grid = SpatialHash::new(bounds, params.h);
-            grid.build(&store.pos);
-            store.reorder(grid.order());
-            compute_density(Threads::Single, &params, &grid, None, &mut store);
-            let centre = bounds.center();
-            let inner: Vec<f32> = (0..store.len())
-                .filter(|&i| (store.pos[i] - centre).abs().max_element() < 0.2)
-                .map(|i| store.density[i])
-                .collect();
-            assert!(inner.len() > 100);
-            for rho in inner {
-                assert!((rho - p.rest_density).abs() < 1e-3 * p.rest_density, "h/dx = {ratio}: ρ = {rho}");
-            }
         }
+    }
+
+    #[test]
+    fn a_patch_of_the_differences_rebuilds_the_settings() {
+        let base = Physics::default();
+        let mut p = base;
+        Preset::Open.apply(&mut p);
+        p.gravity = Vec2::new(0.5, -3.0);
+        let patch = PhysicsPatch::diff(&base, &p);
+        let mut q = base;
+        patch.apply(&mut q);
+        assert_eq!(q, p);
+        assert_eq!(PhysicsPatch::diff(&p, &p), PhysicsPatch::NONE);
+        assert_eq!(Physics::FIELDS.len(), p.values().len());
+        assert!(patch.fields().contains(&"gravity") && !patch.fields().contains(&"spacing"));
     }
 }

@@ -18,6 +18,9 @@ pub trait Setting: Copy + PartialEq + Display {
     fn clamp_to(self, bounds: &Self::Bounds, fallback: Self) -> Self;
     /// The bounds in words, for messages: "within 0..=1".
     fn describe(bounds: &Self::Bounds) -> String;
+    /// Whether two values are the same to the bit (so a NaN equals itself and 0 differs from
+    /// −0): what a patch of the differences must reproduce exactly.
+    fn same(&self, other: &Self) -> bool;
 }
 
 impl Setting for f32 {
@@ -33,6 +36,10 @@ impl Setting for f32 {
 
     fn describe(bounds: &Self::Bounds) -> String {
         format!("within {}..={}", bounds.start(), bounds.end())
+    }
+
+    fn same(&self, other: &Self) -> bool {
+        self.to_bits() == other.to_bits()
     }
 }
 
@@ -52,6 +59,10 @@ macro_rules! integer_setting {
 
             fn describe(bounds: &Self::Bounds) -> String {
                 format!("within {}..={}", bounds.start(), bounds.end())
+            }
+
+            fn same(&self, other: &Self) -> bool {
+                self == other
             }
         }
     )*};
@@ -87,6 +98,10 @@ impl Setting for Vec2 {
     fn describe(bounds: &Self::Bounds) -> String {
         format!("a finite vector of length {}..={}", bounds.start(), bounds.end())
     }
+
+    fn same(&self, other: &Self) -> bool {
+        self.x.same(&other.x) && self.y.same(&other.y)
+    }
 }
 
 /// The bounds of a setting any value of its type may take: a choice's variants, a switch.
@@ -108,6 +123,10 @@ macro_rules! any_value_setting {
 
             fn describe(_: &()) -> String {
                 $what
+            }
+
+            fn same(&self, other: &Self) -> bool {
+                self == other
             }
         }
     };
@@ -144,14 +163,18 @@ macro_rules! choice_setting {
 
 pub(crate) use {any_value_setting, choice_setting};
 
-/// Declares a settings struct: each field with its doc, type, default and bounds. Generates the
-/// struct (each field's doc ending with its bounds and default), `Default`, a bounds struct of the
-/// same field names with the const `BOUNDS`, and `check_bounds` / `clamp_bounds`, which name a
-/// bad field as `section.field`.
+/// Declares a settings struct: each field with its doc, type, default and bounds. Generates:
+/// - the struct, each field's doc ending with its bounds and default, and `Default`;
+/// - a bounds struct of the same field names with the const `BOUNDS`;
+/// - `FIELDS`, the field names in order, and `values`, each field's value as text in that
+///   order (for CSV columns and labels);
+/// - a patch struct of the same fields as `Option`s: some fields' values, which `apply` sets
+///   and nothing else (a preset is one), and `diff`, what differs between two settings;
+/// - `check_bounds` / `clamp_bounds`, which name a bad field as `section.field`.
 macro_rules! settings {
     (
         $(#[$meta:meta])*
-        pub struct $name:ident / $bounds_name:ident, section $section:literal {
+        pub struct $name:ident / $bounds_name:ident / $patch_name:ident, section $section:literal {
             $(
                 $(#[doc = $doc:literal])*
                 pub $field:ident: $ty:ty = $default:expr, bounds $bounds:expr;
@@ -177,6 +200,49 @@ macro_rules! settings {
             )*
         }
 
+        #[doc = concat!("Some fields of [`", stringify!($name), "`]: the ones that are `Some` are set by ")]
+        #[doc = "[`Self::apply`], and nothing else is."]
+        #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+        #[serde(default, deny_unknown_fields)]
+        pub struct $patch_name {
+            $(
+                #[doc = concat!("`", stringify!($field), "`, if set.")]
+                #[serde(skip_serializing_if = "Option::is_none")]
+                pub $field: Option<$ty>,
+            )*
+        }
+
+        impl $patch_name {
+            /// Sets nothing.
+            pub const NONE: Self = Self { $($field: None,)* };
+
+            /// Sets the fields this patch holds; the others keep their values.
+            pub fn apply(&self, to: &mut $name) {
+                $(
+                    if let Some(v) = self.$field {
+                        to.$field = v;
+                    }
+                )*
+            }
+
+            /// The fields of `new` that differ from `base`, bit for bit.
+            pub fn diff(base: &$name, new: &$name) -> Self {
+                use $crate::sim::settings::Setting;
+                Self { $($field: (!new.$field.same(&base.$field)).then_some(new.$field),)* }
+            }
+
+            /// The names of the fields it sets, in declaration order.
+            pub fn fields(&self) -> Vec<&'static str> {
+                let mut names = Vec::new();
+                $(
+                    if self.$field.is_some() {
+                        names.push(stringify!($field));
+                    }
+                )*
+                names
+            }
+        }
+
         impl Default for $name {
             fn default() -> Self {
                 Self { $($field: $default,)* }
@@ -187,6 +253,14 @@ macro_rules! settings {
             /// Every field's bounds: what a scene file may set, what the clamp brings a value into
             /// and the range the panel offers.
             pub const BOUNDS: $bounds_name = $bounds_name { $($field: $bounds,)* };
+
+            /// The field names, in declaration order (as scene files name them).
+            pub const FIELDS: &'static [&'static str] = &[$(stringify!($field),)*];
+
+            /// Every field's value as text, in the order of [`Self::FIELDS`].
+            pub fn values(&self) -> Vec<String> {
+                vec![$(self.$field.to_string(),)*]
+            }
 
             /// The first field out of its bounds, named as a scene file names it.
             fn check_bounds(&self) -> Result<(), String> {

@@ -11,7 +11,7 @@ pub mod plot;
 use crate::sim::catalog::builtin;
 use crate::sim::fluid::Fluid;
 use crate::sim::fluid::stats::{self, FluidStats};
-use crate::sim::physics::{Physics, Preset, SolverKind};
+use crate::sim::physics::{Physics, PhysicsPatch, Preset};
 use crate::sim::reference::martin_moyce;
 use crate::sim::scene::Scene;
 use crate::sim::simulation::Simulation;
@@ -22,80 +22,51 @@ use std::time::Instant;
 /// The dimensionless times the front is scored at.
 pub const FRONT_TIMES: [f64; 4] = [1.2, 2.0, 2.5, 3.0];
 
-/// One configuration of the sweep.
+/// One configuration of the sweep: the settings the dam break runs with, at a particle count.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TradeConfig {
-    /// Solver.
-    pub solver: SolverKind,
+    /// Every setting the solver reads; the particle count sets the spacing, so `spacing` here
+    /// is not used.
+    pub physics: Physics,
     /// Particles in the column.
     pub particles: usize,
-    /// WCSPH stiffness k_gas (Pa); unused by PBF.
-    pub k_gas: f32,
-    /// PBF iterations; unused by WCSPH.
-    pub iterations: u32,
-    /// PBF longest substep (s); unused by WCSPH, whose step the stability bound sets.
-    pub max_dt: f32,
-    /// PBF XSPH viscosity c (1); unused by WCSPH.
-    pub xsph: f32,
-    /// PBF Chebyshev ρ (1; 0 = plain Jacobi); unused by WCSPH.
-    pub chebyshev: f32,
-    /// PBF CFL number (h a particle may cross per substep); unused by WCSPH.
-    pub cfl: f32,
-    /// PBF coarse-grid correction weight (1; 0 = off); unused by WCSPH.
-    pub coarse: f32,
-    /// PBF iterations where the coarse correction reaches none of the water; unused by WCSPH.
-    pub unreached_iterations: u32,
-    /// Wall friction, the share of the tangential speed a hit removes (1).
-    pub friction: f32,
+}
+
+/// The physics of the dam-break scene file, which the sweep varies.
+pub fn dam_break_physics() -> Result<Physics, String> {
+    Ok(builtin("dam-break").map_err(|e| e.to_string())?.physics)
 }
 
 impl TradeConfig {
-    /// The settings `preset` chooses (over the defaults), at `particles`.
-    pub fn preset(preset: Preset, particles: usize) -> Self {
-        let mut s = Physics::default();
-        preset.apply(&mut s);
-        Self {
-            solver: s.solver,
-            particles,
-            k_gas: s.k_gas,
-            iterations: s.iterations,
-            max_dt: s.max_dt,
-            xsph: s.xsph,
-            chebyshev: s.chebyshev,
-            cfl: s.cfl,
-            coarse: s.coarse,
-            unreached_iterations: s.unreached_iterations,
-            friction: s.friction,
-        }
+    /// The dam break's own settings with `preset` applied, exactly as `--preset` applies it, at
+    /// `particles`.
+    pub fn preset(preset: Preset, particles: usize) -> Result<Self, String> {
+        let mut physics = dam_break_physics()?;
+        preset.apply(&mut physics);
+        Ok(Self { physics, particles })
     }
 
-    /// A short label, e.g. `pbf n=8000 it=4 dt=1/120`.
+    /// A short label: the particle count, the solver and every other setting that differs from
+    /// the dam-break scene's, e.g. `n=8000 solver=pbf iterations=2`.
     pub fn label(&self) -> String {
-        match self.solver {
-            SolverKind::Wcsph => format!("wcsph n={} k={:.1e}", self.particles, self.k_gas),
-            SolverKind::Pbf => format!(
-                "pbf n={} it={} dt=1/{:.0} xsph={} cheb={} cfl={} coarse={} unreached={} friction={}",
-                self.particles,
-                self.iterations,
-                1.0 / self.max_dt,
-                self.xsph,
-                self.chebyshev,
-                self.cfl,
-                self.coarse,
-                self.unreached_iterations,
-                self.friction
-            ),
+        let base = dam_break_physics().unwrap_or_default();
+        let diff = PhysicsPatch::diff(&base, &Physics { spacing: base.spacing, ..self.physics });
+        let set = diff.fields();
+        let mut parts = vec![format!("n={}", self.particles), format!("solver={}", self.physics.solver)];
+        for (name, value) in Physics::FIELDS.iter().zip(self.physics.values()) {
+            if *name != "solver" && set.contains(name) {
+                parts.push(format!("{name}={value}"));
+            }
         }
+        parts.join(" ")
     }
 
-    /// The dam-break scene this configuration runs.
+    /// The dam-break scene this configuration runs: its settings, at the spacing that fills
+    /// the column with about `particles` particles.
     pub fn scene(&self) -> Result<Scene, String> {
         let mut scene = builtin("dam-break").map_err(|e| e.to_string())?;
         scene.set_particle_count(self.particles).map_err(|e| e.to_string())?;
-        let p = &mut scene.physics;
-        (p.solver, p.k_gas, p.iterations, p.max_dt, p.xsph, p.chebyshev, p.cfl) =
-            (self.solver, self.k_gas, self.iterations, self.max_dt, self.xsph, self.chebyshev, self.cfl);
-        (p.coarse, p.unreached_iterations, p.friction) = (self.coarse, self.unreached_iterations, self.friction);
+        scene.physics = Physics { spacing: scene.physics.spacing, ..self.physics };
         scene.validate().map_err(|e| e.to_string())?;
         Ok(scene)
     }
@@ -133,7 +104,8 @@ impl TradeRow {
 }
 
 /// The default sweep: both solvers at 2k and 8k particles, WCSPH over stiffness, PBF over
-/// iterations × longest substep × XSPH viscosity, plain and with Chebyshev's acceleration.
+/// iterations × longest substep × XSPH viscosity, plain and with Chebyshev's acceleration, and
+/// every PBF preset as `--preset` applies it.
 ///
 /// XSPH is an axis because it is PBF's only dissipation: held incompressible by many
 /// iterations, PBF's surge runs ahead of Martin & Moyce at the default c = 0.1, where WCSPH's
@@ -142,16 +114,17 @@ impl TradeRow {
 /// They take `balanced`'s ρ and CFL number, so one of them is `balanced` itself; the plain rows
 /// keep the default CFL number. The `open` preset, the only one with the coarse-grid
 /// correction, has a row of its own.
-pub fn default_configs(particles: &[usize]) -> Vec<TradeConfig> {
+pub fn default_configs(particles: &[usize]) -> Result<Vec<TradeConfig>, String> {
     let mut out = Vec::new();
     let d = Physics::default();
-    let mut balanced = d;
-    Preset::Balanced.apply(&mut balanced);
+    let balanced = TradeConfig::preset(Preset::Balanced, 0)?.physics;
     for &n in particles {
-        // The defaults: plain Jacobi, no coarse correction, the default CFL number and XSPH.
-        let base = TradeConfig::preset(Preset::Fast, n);
+        // `fast`'s settings but for the axes: plain Jacobi, no coarse correction, the default CFL
+        // number and XSPH.
+        let fast = TradeConfig::preset(Preset::Fast, n)?;
+        let wcsph = TradeConfig::preset(Preset::Accurate, n)?;
         for k_gas in [5.7e4, 1.9e5, 5.7e5] {
-            out.push(TradeConfig { solver: SolverKind::Wcsph, k_gas, iterations: 0, ..base });
+            out.push(TradeConfig { physics: Physics { k_gas, ..wcsph.physics }, ..wcsph });
         }
         let (rho, cfl) = (balanced.chebyshev, balanced.cfl);
         let families =
@@ -159,13 +132,14 @@ pub fn default_configs(particles: &[usize]) -> Vec<TradeConfig> {
         for (iterations, chebyshev, cfl) in families {
             for max_dt in [1.0 / 60.0, 1.0 / 120.0, 1.0 / 240.0] {
                 for xsph in [d.xsph, balanced.xsph] {
-                    out.push(TradeConfig { iterations, max_dt, xsph, chebyshev, cfl, ..base });
+                    let physics = Physics { iterations, max_dt, xsph, chebyshev, cfl, ..fast.physics };
+                    out.push(TradeConfig { physics, ..fast });
                 }
             }
         }
-        out.push(TradeConfig::preset(Preset::Open, n));
+        out.push(TradeConfig::preset(Preset::Open, n)?);
     }
-    out
+    Ok(out)
 }
 
 /// Runs one configuration to T = 3 in 1/60 s frames, interpolating the front between frames.
@@ -243,32 +217,28 @@ pub fn mark_pareto(rows: &mut [TradeRow]) {
     }
 }
 
-/// Writes the rows as CSV.
+/// Writes the rows as CSV: the particle count, every setting (the columns of
+/// [`Physics::FIELDS`], the spacing being the one the count chose), then what was measured.
 pub fn write_csv(rows: &[TradeRow], path: &Path) -> std::io::Result<()> {
     let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
     writeln!(
         out,
-        "solver,particles,k_gas,iterations,max_dt,xsph,chebyshev,cfl,coarse,unreached_iterations,friction,wall_seconds,substeps,front_error_t1.2,front_error_t2.0,\
-         front_error_t2.5,front_error_t3.0,max_front_error,rightmost_error_t1.2,rightmost_error_t2.0,\
-         rightmost_error_t2.5,rightmost_error_t3.0,mean_density_error,max_density_error,escaped,pareto"
+        "particles,{},wall_seconds,substeps,front_error_t1.2,front_error_t2.0,front_error_t2.5,front_error_t3.0,\
+         max_front_error,rightmost_error_t1.2,rightmost_error_t2.0,rightmost_error_t2.5,rightmost_error_t3.0,\
+         mean_density_error,max_density_error,escaped,pareto",
+        Physics::FIELDS.join(",")
     )?;
     for r in rows {
-        let c = &r.config;
-        let solver = c.solver;
+        let physics = r.config.scene().map(|s| s.physics).unwrap_or(r.config.physics);
+        // Gravity's two components as "(x, y)" would break the columns.
+        let values: Vec<String> =
+            physics.values().into_iter().map(|v| v.replace(", ", " ").replace(',', " ")).collect();
         let (e, m) = (r.front_errors, r.rightmost_errors);
         writeln!(
             out,
-            "{solver},{},{},{},{},{},{},{},{},{},{},{:.4},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.5},{:.4},{},{}",
-            c.particles,
-            c.k_gas,
-            c.iterations,
-            c.max_dt,
-            c.xsph,
-            c.chebyshev,
-            c.cfl,
-            c.coarse,
-            c.unreached_iterations,
-            c.friction,
+            "{},{},{:.4},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.5},{:.4},{},{}",
+            r.config.particles,
+            values.join(","),
             r.wall_seconds,
             r.substeps,
             e[0],
@@ -295,7 +265,7 @@ mod tests {
 
     fn row(cost: f64, front: f64, density: f64, escaped: usize) -> TradeRow {
         TradeRow {
-            config: default_configs(&[300])[0],
+            config: default_configs(&[300]).unwrap()[0],
             wall_seconds: cost,
             front_errors: [front, -front / 2.0, 0.0, 0.0],
             rightmost_errors: [front, 0.0, 0.0, 0.0],
@@ -335,18 +305,18 @@ mod tests {
     /// `preset`'s 8k dam break: the robust front within 3 % of Martin & Moyce at every scored
     /// T, a mean density error of at most 2 %, nothing lost.
     fn holds_the_8k_dam_break(preset: Preset) {
-        let r = run(&TradeConfig::preset(preset, 8000)).unwrap();
+        let r = run(&TradeConfig::preset(preset, 8000).unwrap()).unwrap();
         println!("{preset}: fronts {:?}, density error {}", r.front_errors, r.mean_density_error);
         assert!(r.front_error() <= 0.03, "{preset}: fronts {:?}", r.front_errors);
         assert!(r.mean_density_error <= 0.02, "{preset}: mean density error {}", r.mean_density_error);
         assert_eq!(r.escaped, 0);
     }
 
-    /// `preset`'s 2k dam break: the robust front at T = 1.2 within 5 %. At 2k the first surge
-    /// ran 11 % ahead under `balanced` by the rightmost particle, which one splash decides; the
-    /// robust front, the body of the surge, is the one held.
+    /// `preset`'s 2k dam break: the robust front at T = 1.2 within 5 %. The rightmost particle,
+    /// which one splash decides, can run far ahead at 2k; the robust front, the body of the
+    /// surge, is the one held.
     fn holds_the_2k_early_front(preset: Preset) {
-        let r = run(&TradeConfig::preset(preset, 2000)).unwrap();
+        let r = run(&TradeConfig::preset(preset, 2000).unwrap()).unwrap();
         println!("{preset}: fronts {:?}", r.front_errors);
         assert!(r.front_errors[0].abs() <= 0.05, "{preset}: robust front at T = 1.2: {:+.3}", r.front_errors[0]);
         assert_eq!(r.escaped, 0);
@@ -354,7 +324,6 @@ mod tests {
 
     #[test]
     fn the_balanced_preset_holds_the_8k_dam_break_to_the_target() {
-        // Measured: the front within 0.5 %, 1.69 % density error.
         holds_the_8k_dam_break(Preset::Balanced);
     }
 
@@ -365,20 +334,58 @@ mod tests {
 
     #[test]
     fn the_open_preset_holds_the_8k_dam_break_to_the_target() {
-        // Measured: +2.3 / +0.7 / −0.9 / −2.4 %, 0.23 % density error.
         holds_the_8k_dam_break(Preset::Open);
     }
 
     #[test]
     fn the_open_preset_holds_the_2k_early_front_within_5_percent() {
-        // Measured: −1.9 %.
         holds_the_2k_early_front(Preset::Open);
+    }
+
+    #[test]
+    fn the_sweeps_open_row_is_the_open_preset_as_the_command_line_applies_it() {
+        // `mazeflow headless --scene dam-break --preset open --particles N` builds its scene so.
+        for n in [2000, 8000] {
+            let mut scene = builtin("dam-break").unwrap();
+            scene.set_particle_count(n).unwrap();
+            Preset::Open.apply(&mut scene.physics);
+            let configs = default_configs(&[n]).unwrap();
+            let open: Vec<_> = configs.iter().filter(|c| c.physics.coarse > 0.0).collect();
+            assert_eq!(open.len(), 1, "one open row at {n}");
+            assert_eq!(open[0].scene().unwrap(), scene, "the sweep's open row at {n}");
+            // And the row a preset names in the sweep is that preset's scene too.
+            assert_eq!(TradeConfig::preset(Preset::Balanced, n).unwrap().scene().unwrap().physics, {
+                let mut s = builtin("dam-break").unwrap();
+                s.set_particle_count(n).unwrap();
+                Preset::Balanced.apply(&mut s.physics);
+                s.physics
+            });
+        }
+    }
+
+    #[test]
+    fn labels_and_columns_come_from_the_settings() {
+        let c = TradeConfig::preset(Preset::Open, 2000).unwrap();
+        let label = c.label();
+        assert!(
+            label.starts_with("n=2000 solver=pbf") && label.contains("coarse=1") && !label.contains("spacing"),
+            "{label}"
+        );
+        let dir = std::env::temp_dir().join(format!("mazeflow-trade-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let row = TradeRow { config: c, ..row(1.0, 0.01, 0.01, 0) };
+        write_csv(&[row], &dir.join("t.csv")).unwrap();
+        let text = std::fs::read_to_string(dir.join("t.csv")).unwrap();
+        let (head, line) = text.split_once('\n').unwrap();
+        assert_eq!(head.split(',').count(), line.trim_end().split(',').count(), "{text}");
+        assert!(head.contains("coarse") && head.contains("scorr") && head.contains("wall_xsph"));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
     fn a_small_run_scores_every_time_and_stays_clean() {
         // 2 plain iterations, substeps up to 1/120 s, the default XSPH and CFL number.
-        let config = TradeConfig::preset(Preset::Fast, 300);
+        let config = TradeConfig::preset(Preset::Fast, 300).unwrap();
         let r = run(&config).unwrap();
         assert!(r.front_errors.iter().all(|e| e.is_finite() && e.abs() < 1.0), "{:?}", r.front_errors);
         assert!(r.mean_density_error.is_finite() && r.escaped == 0 && r.substeps > 0);

@@ -105,7 +105,7 @@ pub fn plot_png(rows: &[TradeRow], path: &Path) -> Result<(), String> {
                 for solver in [SolverKind::Wcsph, SolverKind::Pbf] {
                     let pts: Vec<(f64, f64)> = rows
                         .iter()
-                        .filter(|r| r.config.particles == n && r.config.solver == solver)
+                        .filter(|r| r.config.particles == n && r.config.physics.solver == solver)
                         .map(|r| (cost(r), metric(r).min(top)))
                         .collect();
                     let style = colour.filled();
@@ -155,7 +155,7 @@ mod tests {
     use crate::trade::default_configs;
 
     fn row(particles: usize, cost: f64, error: f64, escaped: usize) -> TradeRow {
-        let mut config = default_configs(&[particles])[0];
+        let mut config = default_configs(&[particles]).unwrap()[0];
         config.particles = particles;
         TradeRow {
             config,

@@ -7,7 +7,7 @@
 //! neighbour (it merely shares a border cell). The build is O(N + cells) into flat arrays, with
 //! no per-cell allocation.
 
-use crate::sim::geom::Aabb;
+use crate::sim::geom::{Aabb, clamped_cell};
 use glam::Vec2;
 use std::ops::Range;
 
@@ -28,20 +28,6 @@ pub struct SpatialHash {
     keys: Vec<u32>,
     /// `order[slot]` is the input index of the particle sorted into `slot`.
     order: Vec<u32>,
-}
-
-/// The cell `(x, y)` of a uniform grid of `cells` (each at least 1) with its lower-left corner
-/// at `origin` and `inv_cell` cells per metre that holds `p`. Points outside the grid, and NaN,
-/// land in the nearest edge cell.
-#[inline]
-pub fn clamped_cell(p: Vec2, origin: Vec2, inv_cell: f32, cells: (usize, usize)) -> (usize, usize) {
-    let q = (p - origin) * inv_cell;
-    // Truncation is floor at q ≥ 0, and `max` sends negatives and NaN to 0 first (no libm floor
-    // call: 2 % of a PBF run). Clamped to the last cell as a float first, the conversions are
-    // 32-bit ones, a few instructions where `as usize`'s 64-bit saturation took a dozen; grids
-    // have far fewer than 2²⁴ cells a side (`MAX_CELLS`), so every cell index is a float exactly.
-    let last = |n: usize| (n.max(1) - 1) as u32 as f32;
-    (q.x.max(0.0).min(last(cells.0)) as u32 as usize, q.y.max(0.0).min(last(cells.1)) as u32 as usize)
 }
 
 impl SpatialHash {

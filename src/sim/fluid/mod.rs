@@ -1,13 +1,19 @@
 //! The fluid: a packed particle store stepped in substeps, each the seed's five stages.
 //!
 //! [`Stage`] lists the stages and [`StageParts::run`] runs one over borrowed pieces of a fluid.
-//! The core driver [`Fluid`] lends its own fields; the Bevy plugin lends its resources, one stage
-//! per system. Both run the same code, which `tests/pipeline.rs` checks to the last bit.
+//! The substep loop ([`step`]) and the sync of settings and walls ([`StageParts::sync`]) are one
+//! core driver over a [`SubstepHost`]: the core's [`Fluid`] lends its own fields, and the Bevy
+//! plugin lends its resources and runs each stage as a system. Both run the same code, which
+//! `tests/pipeline.rs` checks to the last bit.
+//!
+//! The fluid layer sits on the settings, the geometry, the kernels and the walls, and nothing
+//! above it (scenes, mazes, play) is imported here.
 
 pub mod grid;
-pub mod kernels;
+pub mod params;
 pub mod particles;
 pub mod pbf;
+pub mod simd;
 pub mod solver;
 pub mod stats;
 pub mod tension;
@@ -17,13 +23,14 @@ pub mod wcsph;
 
 use crate::sim::geom::Aabb;
 use crate::sim::physics::Physics;
-use crate::sim::walls::WallSet;
+use crate::sim::walls::{WallResponse, WallSet};
 use grid::SpatialHash;
 use particles::ParticleStore;
 use serde::Serialize;
+use simd::Lanes;
 use solver::{Env, Solver};
 use stats::FluidStats;
-use threads::Threads;
+use threads::{Exec, Threads};
 use timestep::SubstepClock;
 
 /// The stages of one substep, run in this order. What each does under each solver:
@@ -33,7 +40,7 @@ use timestep::SubstepClock;
 /// | 1. `BuildHash` | sort the particles into the neighbour grid (the store is reordered to match) | the same |
 /// | 2. `Density` | density and Tait pressure, walls lending the density they hide | take the substep, predict positions, sort by them, find the pairs, solve the density constraint |
 /// | 3. `Forces` | pressure, viscosity, surface tension and gravity as accelerations | velocities from the solved positions, vorticity confinement, XSPH |
-/// | 4. `Integrate` | take the substep within the stable bound, symplectic Euler | nothing: the solve moved the particles |
+/// | 4. `Integrate` | take the substep within the stable bound, leapfrog | nothing: the solve moved the particles |
 /// | 5. `Collide` | sweep each particle's path against the walls and the domain | the same |
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "app", derive(bevy::ecs::schedule::SystemSet))]
@@ -104,10 +111,10 @@ impl Counters {
     }
 }
 
-/// Mutable borrows of everything a stage touches.
+/// Mutable borrows of everything a stage or the sync touches.
 pub struct StageParts<'a> {
-    /// Threads each pass runs on.
-    pub threads: Threads,
+    /// Threads and lanes each pass runs on.
+    pub exec: Exec,
     /// The particles.
     pub store: &'a mut ParticleStore,
     /// The solver and its state.
@@ -115,7 +122,7 @@ pub struct StageParts<'a> {
     /// The neighbour grid.
     pub grid: &'a mut SpatialHash,
     /// Walls and domain.
-    pub walls: &'a WallSet,
+    pub walls: &'a mut WallSet,
     /// The current fixed step's substep clock.
     pub clock: &'a mut SubstepClock,
     /// Running totals.
@@ -125,16 +132,70 @@ pub struct StageParts<'a> {
 impl StageParts<'_> {
     /// Runs one stage (see [`Stage`] for what each does).
     pub fn run(&mut self, stage: Stage) {
-        let StageParts { threads, store, solver, grid, walls, clock, counters } = self;
-        let env = Env { threads: *threads, grid, walls };
+        let StageParts { exec, store, solver, grid, walls, clock, counters } = self;
+        let env = Env { exec: *exec, grid, walls };
         match stage {
             Stage::BuildHash => build_hash(store, grid),
             Stage::Density => counters.halvings += u64::from(solver.density(env, store, clock)),
             Stage::Forces => solver.forces(env, store, clock),
             Stage::Integrate => solver.integrate(env, store, clock),
-            Stage::Collide => counters.crossed += collide(*threads, store, walls, solver.physics()),
+            Stage::Collide => counters.crossed += collide(*exec, store, walls, solver.physics()),
         }
     }
+
+    /// Hands the solver `physics` (brought into bounds) and, when given, new walls and domain,
+    /// and returns the settings as the solver took them. When h or the spacing changed, or the
+    /// walls did, the grid and the collider are laid out again and any particle a wall now
+    /// covers is moved to the nearest free spot: none is lost. The one sync of the core driver
+    /// and the App.
+    pub fn sync(&mut self, physics: &Physics, walls: Option<(Aabb, Vec<Aabb>)>) -> Physics {
+        let old = *self.solver.physics();
+        self.solver.configure(physics);
+        let p = *self.solver.physics();
+        let relaid = p.h() != old.h() || p.spacing != old.spacing;
+        let (domain, rects) = match walls {
+            Some(w) => w,
+            None if relaid => (self.walls.domain(), self.walls.given().to_vec()),
+            None => return p,
+        };
+        if relaid || domain != self.walls.domain() {
+            self.grid.configure(domain, p.h());
+        }
+        let set = WallSet::for_fluid(domain, rects, p.spacing, p.h());
+        self.counters.walls_installed(set.relocate(&mut self.store.pos));
+        *self.walls = set;
+        p
+    }
+}
+
+/// What the substep loop drives: the core's [`Fluid`], or the App's resources, whose stages run
+/// as systems.
+pub trait SubstepHost {
+    /// Lends every piece a stage touches to `f`.
+    fn with_parts<R>(&mut self, f: impl FnOnce(&mut StageParts) -> R) -> R;
+    /// Runs one substep: every stage, in order.
+    fn substep(&mut self);
+}
+
+/// Advances `host` by `step` seconds in as many substeps as the stable bound needs (within the
+/// settings' substep limits); returns how many it took. The one substep loop of the core driver
+/// and the App.
+pub fn step<H: SubstepHost + Send>(host: &mut H, step: f32) -> u32 {
+    let threads = host.with_parts(|p| {
+        let physics = p.solver.physics();
+        p.clock.begin(step, physics.min_substeps, physics.max_substeps);
+        p.exec.threads
+    });
+    threads.run(|| {
+        while host.with_parts(|p| p.clock.wants_more()) {
+            host.substep();
+            host.with_parts(|p| p.counters.count_substep(p.store.len()));
+        }
+    });
+    host.with_parts(|p| {
+        p.counters.count_step(p.clock);
+        p.clock.taken
+    })
 }
 
 /// Stage 1: sorts the particles by cell and reorders the store so cell neighbours are contiguous.
@@ -145,11 +206,11 @@ pub fn build_hash(store: &mut ParticleStore, grid: &mut SpatialHash) {
 
 /// Stage 5: moves every particle along its path from `prev` to `pos` as the walls allow, and
 /// returns how many paths the independent check found touching a wall.
-fn collide(threads: Threads, store: &mut ParticleStore, walls: &WallSet, physics: &Physics) -> u64 {
-    let response = physics.wall_response();
+fn collide(exec: Exec, store: &mut ParticleStore, walls: &WallSet, physics: &Physics) -> u64 {
+    let response = WallResponse { restitution: physics.restitution, friction: physics.friction };
     let ParticleStore { pos, vel, prev, .. } = store;
     let prev = &prev[..];
-    let crossed = threads::map_chunks2(threads, &mut pos[..], &mut vel[..], |start, x, v| {
+    let crossed = threads::map_chunks2(exec, &mut pos[..], &mut vel[..], |start, x, v| {
         let mut crossed = 0u64;
         for (k, (x, v)) in x.iter_mut().zip(v.iter_mut()).enumerate() {
             let ((p, u), path) = walls.collide_path(prev[start + k], *x, *v, response);
@@ -179,14 +240,19 @@ pub struct Fluid {
     pub counters: Counters,
     /// Threads each pass runs on.
     pub threads: Threads,
+    /// Vector instructions each pass uses.
+    pub lanes: Lanes,
 }
 
 impl Fluid {
-    /// The particles of `store` among `walls`, stepped by a solver for `physics`; densities and
-    /// pressures are computed at once, so the first state is complete and measurable.
-    pub fn new(physics: &Physics, walls: WallSet, store: ParticleStore) -> Self {
+    /// The particles of `store` in `domain` among `walls`, stepped by a solver for `physics`;
+    /// densities and pressures are computed at once, so the first state is complete and
+    /// measurable.
+    pub fn new(physics: &Physics, domain: Aabb, walls: Vec<Aabb>, store: ParticleStore) -> Self {
         let solver = Solver::new(physics);
-        let grid = SpatialHash::new(walls.domain(), solver.physics().h());
+        let p = *solver.physics();
+        let grid = SpatialHash::new(domain, p.h());
+        let walls = WallSet::for_fluid(domain, walls, p.spacing, p.h());
         let mut fluid = Self {
             store,
             solver,
@@ -195,86 +261,72 @@ impl Fluid {
             clock: SubstepClock::default(),
             counters: Counters::default(),
             threads: Threads::default(),
+            lanes: Lanes::detect(),
         };
         fluid.prime();
         fluid
+    }
+
+    /// How the passes run.
+    pub fn exec(&self) -> Exec {
+        Exec { threads: self.threads, lanes: self.lanes }
     }
 
     /// Sorts the store and fills in densities and pressures (by the WCSPH density pass, which
     /// PBF's solve overwrites on its first substep).
     fn prime(&mut self) {
         build_hash(&mut self.store, &mut self.grid);
-        wcsph::compute_density(self.threads, self.solver.params(), &self.grid, Some(&self.walls), &mut self.store);
+        let pass = wcsph::Pass::new(self.exec(), self.solver.params(), &self.grid, Some(&self.walls));
+        wcsph::compute_density(&pass, &mut self.store);
     }
 
     /// Lends every piece a stage touches.
     pub fn parts(&mut self) -> StageParts<'_> {
         StageParts {
-            threads: self.threads,
+            exec: self.exec(),
             store: &mut self.store,
             solver: &mut self.solver,
             grid: &mut self.grid,
-            walls: &self.walls,
+            walls: &mut self.walls,
             clock: &mut self.clock,
             counters: &mut self.counters,
         }
     }
 
-    /// One substep: every stage in order.
-    pub fn substep(&mut self) {
-        let mut parts = self.parts();
-        for stage in Stage::ALL {
-            parts.run(stage);
-        }
-    }
-
-    /// Advances `step` seconds in as many substeps as the stable bound needs (within the
+    /// Advances `dt` seconds in as many substeps as the stable bound needs (within the
     /// settings' substep limits); returns how many it took.
-    pub fn step(&mut self, step: f32) -> u32 {
-        let physics = self.solver.physics();
-        self.clock.begin(step, physics.min_substeps, physics.max_substeps);
-        self.threads.run(|| {
-            while self.clock.wants_more() {
-                self.substep();
-                self.counters.count_substep(self.store.len());
-            }
-        });
-        self.counters.count_step(&self.clock);
-        self.clock.taken
+    pub fn step(&mut self, dt: f32) -> u32 {
+        step(self, dt)
     }
 
     /// Takes new settings: the solver's, and the grid's and walls' layout when h or the spacing
     /// changed (a particle left inside a wall is moved out).
     pub fn configure(&mut self, physics: &Physics) {
-        let (h, spacing) = (self.solver.physics().h(), self.solver.physics().spacing);
-        if !self.solver.configure(physics) {
-            return;
-        }
-        let p = *self.solver.physics();
-        if p.h() != h || p.spacing != spacing {
-            self.grid.configure(self.walls.domain(), p.h());
-            let walls = self.walls.for_new_physics(&p);
-            self.install_walls(walls);
-        }
+        self.parts().sync(physics, None);
     }
 
     /// Replaces the walls and domain; particles a new wall covers are moved out, none is lost.
     pub fn set_walls(&mut self, domain: Aabb, walls: Vec<Aabb>) {
-        let set = WallSet::for_physics(domain, walls, self.solver.physics());
-        if set.domain() != self.walls.domain() {
-            self.grid.configure(domain, self.solver.physics().h());
-        }
-        self.install_walls(set);
-    }
-
-    fn install_walls(&mut self, walls: WallSet) {
-        self.counters.walls_installed(walls.relocate(&mut self.store));
-        self.walls = walls;
+        let physics = *self.solver.physics();
+        self.parts().sync(&physics, Some((domain, walls)));
     }
 
     /// The fluid's health now (densities from the last substep).
     pub fn stats(&self) -> FluidStats {
         FluidStats::measure(&self.store, &self.walls, self.solver.params())
+    }
+}
+
+impl SubstepHost for Fluid {
+    fn with_parts<R>(&mut self, f: impl FnOnce(&mut StageParts) -> R) -> R {
+        f(&mut self.parts())
+    }
+
+    fn substep(&mut self) {
+        let mut parts = self.parts();
+        for stage in Stage::ALL {
+            parts.run(stage);
+        }
     }
 }
 
@@ -309,24 +361,47 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_drop_falling_from_rest_is_where_half_g_t_squared_says() {
-        // PBF's substeps are a fixed 1/120 s here, so leapfrog started at the half step is
-        // exact; a full first kick would put the drop ½ g Δt t = 2 cm lower at t = 0.5 s.
-        let physics = Physics { solver: SolverKind::Pbf, spacing: 0.025, ..Physics::default() };
-        let domain = Aabb { min: Vec2::ZERO, max: Vec2::new(1.0, 4.0) };
+    /// A 10 × 10 block falling from rest for `frames` frames of 1/60 s under `g` (m/s²) with
+    /// `solver`: its centroid's drop against ½ g t² (relative error), and the substeps taken.
+    fn free_fall(solver: SolverKind, g: f32, frames: usize) -> (f32, u64) {
+        let physics = Physics { solver, gravity: Vec2::new(0.0, -g), ..Physics::default() };
+        let dx = physics.spacing;
+        let top = 0.5 * g * (frames as f32 / 60.0).powi(2) + 1.0;
+        let domain = Aabb { min: Vec2::ZERO, max: Vec2::new(1.0, top + 0.5) };
         let mut store = ParticleStore::default();
-        let start = Vec2::new(0.5, 3.5);
-        store.push(start, Vec2::ZERO);
-        let mut fluid = Fluid::new(&physics, WallSet::for_physics(domain, vec![], &physics), store);
-        for _ in 0..30 {
+        for j in 0..10 {
+            for i in 0..10 {
+                store.push(Vec2::new(0.5 + (i as f32 - 4.5) * dx, top - j as f32 * dx), Vec2::ZERO);
+            }
+        }
+        let start = stats::centroid(&store.pos).unwrap();
+        let mut fluid = Fluid::new(&physics, domain, vec![], store);
+        for _ in 0..frames {
             fluid.step(1.0 / 60.0);
         }
         let t = fluid.counters.sim_time as f32;
-        let exact = start.y + 0.5 * physics.gravity.y * t * t;
-        assert_eq!(fluid.counters.substeps, 60);
-        // Within the rounding of velocities taken from f32 positions 3 m up (about 0.2 mm).
-        assert!((fluid.store.pos[0].y - exact).abs() < 1e-3, "{} against {exact}", fluid.store.pos[0].y);
+        let fell = start.y - stats::centroid(&fluid.store.pos).unwrap().y;
+        assert_eq!(fluid.store.len(), 100);
+        (fell / (0.5 * g * t * t) - 1.0, fluid.counters.substeps)
+    }
+
+    #[test]
+    fn free_fall_is_half_g_t_squared_at_any_sequence_of_substeps() {
+        // The substeps shrink as the block speeds up (PBF's CFL bound, WCSPH's speed bound), so a
+        // kick of each new substep's length alone would fall short; the kick is the mean of the
+        // substep and the last, which is exact.
+        for solver in [SolverKind::Pbf, SolverKind::Wcsph] {
+            // 9.81 m/s² over 1.5 s (PBF's CFL bound takes over from max_dt at 0.6 s); 900 m/s²
+            // over 3 and 13 frames (0.05 s and 0.217 s, 1.1 m and 21 m).
+            for (g, frames) in [(9.81, 90), (900.0, 3), (900.0, 13)] {
+                let (error, substeps) = free_fall(solver, g, frames);
+                let fixed = (frames as f32 / 60.0 * 120.0).round() as u64;
+                if solver == SolverKind::Pbf && g > 100.0 {
+                    assert!(substeps > 2 * fixed, "{solver} at {g} m/s²: {substeps} substeps, not CFL-limited");
+                }
+                assert!(error.abs() < 1e-3, "{solver} at {g} m/s² for {frames} frames: {:+.4} % off", 100.0 * error);
+            }
+        }
     }
 
     #[test]

@@ -4,19 +4,20 @@
 //! ([`super::Fluid`]) and the Bevy stage systems both call it through [`super::StageParts`].
 
 use super::grid::SpatialHash;
+use super::params::SphParams;
 use super::particles::ParticleStore;
-use super::pbf::{self, PbfParams, PbfReport, PbfScratch};
-use super::threads::Threads;
+use super::pbf::{self, PbfReport, PbfScratch};
+use super::threads::Exec;
 use super::timestep::{SubstepClock, capillary_dt, stable_dt};
-use super::wcsph::{self, ForceReport, SphParams};
+use super::wcsph::{self, ForceReport, Pass};
 use crate::sim::physics::{Physics, SolverKind};
 use crate::sim::walls::WallSet;
 
-/// What a stage reads besides the store: the threads, the neighbour grid and the walls.
+/// What a stage reads besides the store: how passes run, the neighbour grid and the walls.
 #[derive(Clone, Copy)]
 pub struct Env<'a> {
-    /// Threads each pass runs on.
-    pub threads: Threads,
+    /// Threads and lanes each pass runs on.
+    pub exec: Exec,
     /// The neighbour grid, built this substep.
     pub grid: &'a SpatialHash,
     /// Walls and domain.
@@ -34,9 +35,8 @@ enum Method {
 }
 
 /// PBF's state between substeps.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 struct PbfState {
-    params: PbfParams,
     /// Neighbour pairs and their kernel terms, from the solve, reused by the velocity stage.
     scratch: PbfScratch,
     /// The fastest particle after the last velocity update (m/s): bounds the next substep.
@@ -51,29 +51,24 @@ pub struct Solver {
     physics: Physics,
     params: SphParams,
     method: Method,
-    /// Whether the next substep is the run's first, which takes half the acceleration: both
-    /// methods are leapfrog, their velocities half a substep behind the positions, and a full
-    /// first kick would put every position ahead by ½ a Δt t for good (2 % of the dam break's
-    /// early front at 1/60 s substeps). Started at the half step, free fall is exact.
-    first: bool,
+    /// The last substep's length (s), 0 before a run's first. Both methods are leapfrog, their
+    /// velocities the substeps' middle ones, so a substep's kick is the mean of its length and
+    /// the last one's: a full first kick would put every position ahead by ½ a Δt t for good, and
+    /// a kick of the new length alone loses ground whenever the substep shrinks.
+    last_dt: f32,
 }
 
 impl Solver {
     /// A solver for `physics` (brought into bounds first), with no history.
     pub fn new(physics: &Physics) -> Self {
         let physics = physics.clamped();
-        Self { params: physics.sph_params(), method: Self::method(&physics), physics, first: true }
+        Self { params: SphParams::new(&physics), method: Self::method(&physics), physics, last_dt: 0.0 }
     }
 
     fn method(physics: &Physics) -> Method {
         match physics.solver {
             SolverKind::Wcsph => Method::Wcsph { report: ForceReport::default() },
-            SolverKind::Pbf => Method::Pbf(Box::new(PbfState {
-                params: physics.pbf_params(),
-                scratch: PbfScratch::default(),
-                max_speed: 0.0,
-                report: PbfReport::default(),
-            })),
+            SolverKind::Pbf => Method::Pbf(Box::default()),
         }
     }
 
@@ -85,19 +80,12 @@ impl Solver {
         if physics == self.physics {
             return false;
         }
-        self.params = physics.sph_params();
-        match (&mut self.method, physics.solver) {
-            (Method::Pbf(state), SolverKind::Pbf) => state.params = physics.pbf_params(),
-            (Method::Wcsph { .. }, SolverKind::Wcsph) => {}
-            (method, _) => *method = Self::method(&physics),
+        self.params = SphParams::new(&physics);
+        if physics.solver != self.physics.solver {
+            self.method = Self::method(&physics);
         }
         self.physics = physics;
         true
-    }
-
-    /// The share of the acceleration this substep's kick takes: ½ on the run's first.
-    fn kick(&self) -> f32 {
-        if self.first { 0.5 } else { 1.0 }
     }
 
     /// The settings in use (within their bounds).
@@ -122,27 +110,19 @@ impl Solver {
     /// positions and solves the density constraint on them (the governor may take a shorter
     /// step, which `clock` books). Returns the governor's halvings (0 under WCSPH).
     pub fn density(&mut self, env: Env, store: &mut ParticleStore, clock: &mut SubstepClock) -> u32 {
-        let kick = self.kick();
         match &mut self.method {
             Method::Wcsph { .. } => {
-                wcsph::compute_density(env.threads, &self.params, env.grid, Some(env.walls), store);
+                wcsph::compute_density(&Pass::new(env.exec, &self.params, env.grid, Some(env.walls)), store);
                 0
             }
             Method::Pbf(state) => {
-                let dt = clock.advance(pbf::stable_substep(&self.params, &state.params, state.max_speed));
-                let params = SphParams { gravity: self.params.gravity * kick, ..self.params };
-                state.report = pbf::solve(
-                    env.threads,
-                    &params,
-                    &state.params,
-                    env.grid,
-                    Some(env.walls),
-                    store,
-                    &mut state.scratch,
-                    dt,
-                );
+                let dt = clock.advance(pbf::stable_substep(&self.params, &self.physics, state.max_speed));
+                let (params, physics, last_dt) = (&self.params, &self.physics, self.last_dt);
+                state.report = pbf::with_ctx(env.exec, params, physics, env.grid, Some(env.walls), |ctx| {
+                    pbf::solve(ctx, store, &mut state.scratch, dt, last_dt)
+                });
                 clock.shorten(state.report.dt);
-                self.first = false;
+                self.last_dt = state.report.dt;
                 state.report.halvings
             }
         }
@@ -153,18 +133,19 @@ impl Solver {
     pub fn forces(&mut self, env: Env, store: &mut ParticleStore, clock: &SubstepClock) {
         match &mut self.method {
             Method::Wcsph { report } => {
-                *report = wcsph::compute_forces(env.threads, &self.params, env.grid, Some(env.walls), store);
+                *report = wcsph::compute_forces(&Pass::new(env.exec, &self.params, env.grid, Some(env.walls)), store);
             }
             Method::Pbf(state) => {
                 state.max_speed =
-                    pbf::update_velocities(env.threads, &self.params, &state.params, &state.scratch, store, clock.dt);
+                    pbf::update_velocities(env.exec, &self.params, &self.physics, &state.scratch, store, clock.dt);
             }
         }
     }
 
     /// Stage 4. WCSPH: takes the substep from `clock` within the stable bound the force pass
-    /// measured, integrates it (symplectic Euler, the first kick halved) and takes the measured
-    /// pressure scale for the next substep. PBF: nothing, its solve moved the particles.
+    /// measured, integrates it (leapfrog, the kick the mean of this substep and the last) and
+    /// takes the measured pressure scale for the next substep. PBF: nothing, its solve moved the
+    /// particles.
     pub fn integrate(&mut self, env: Env, store: &mut ParticleStore, clock: &mut SubstepClock) {
         if let Method::Wcsph { report } = &self.method {
             let p = &self.params;
@@ -173,8 +154,8 @@ impl Solver {
             let bound = stable_dt(p.h, p.sound_speed_at(report.max_density), report.max_speed, nu, report.max_accel)
                 .min(capillary_dt(p.rest_density, dx, p.surface_tension));
             let dt = clock.advance(bound);
-            wcsph::integrate(env.threads, store, dt, self.kick());
-            self.first = false;
+            wcsph::integrate(env.exec, store, dt, 0.5 * (self.last_dt + dt));
+            self.last_dt = dt;
             self.params.pressure_scale = report.scale_or(self.params.pressure_scale);
         }
     }

@@ -1,7 +1,7 @@
 //! Whole-fluid measurements: density error, speed, energy, escapes and non-finite state.
 
+use super::params::SphParams;
 use super::particles::ParticleStore;
-use super::wcsph::SphParams;
 use crate::sim::walls::WallSet;
 use glam::Vec2;
 use serde::Serialize;

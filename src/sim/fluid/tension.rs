@@ -5,8 +5,8 @@
 //! side pulls the two together with the force σ, whatever the edge's length, so the energy is
 //! σ times the outline's length. A string under a tension that does not depend on its stretch
 //! has a surface stress equal to its surface energy: a drop's pressure is then σ/R for any
-//! packing of its particles, which the earlier cohesive pair force missed by up to 3× on the
-//! frozen packings drops settle into (`docs/design.md`). The pull is equal and opposite on the
+//! packing of its particles, where a cohesive pair force depends on the packing a drop settles
+//! into (`docs/design.md`). The pull is equal and opposite on the
 //! two particles, so momentum is kept; between changes of the outline it is −∇ of that energy.
 //!
 //! α is the particle spacing at any smoothing ratio: the square lattice's largest hole has
@@ -15,16 +15,10 @@
 //! that is farther than the kernel's neighbours, and the force pass gathers them apart.
 //!
 //! Walls take no part: the outline runs along a wall as it does along air, so water does not
-//! wet walls (a contact angle of 180°). Counting a wall as filling the circles, tried first,
-//! switched edges on and off as particles slid along it; each switch changes the energy with no
-//! force to pay for it, and at σ = 1000 N/m that pumped a falling column up to 20 kJ/m of
-//! kinetic energy (`docs/measurements.md`).
+//! wet walls (a contact angle of 180°). A wall counted as filling the circles would switch edges
+//! on and off as particles slid along it, and each switch changes the energy with no force to
+//! pay for it: a strong tension would pump energy into the water (`docs/design.md`).
 
-use super::Fluid;
-use super::particles::ParticleStore;
-use crate::sim::geom::Aabb;
-use crate::sim::physics::{Physics, SolverKind};
-use crate::sim::walls::WallSet;
 use glam::{Vec2, Vec4};
 
 /// The outline's geometry at one resolution.
@@ -142,27 +136,6 @@ impl Outline {
         }
         total
     }
-}
-
-/// A drop for capillarity measurements: the sites of a square lattice of spacing
-/// `physics.spacing` filling a 1 m box for which `inside` (the offset from the box's centre)
-/// holds, at rest, under WCSPH with no gravity. `examples/capillarity.rs` and
-/// `tests/surface_tension.rs` measure on it.
-pub fn free_drop(inside: impl Fn(Vec2) -> bool, physics: Physics) -> Fluid {
-    let dx = physics.spacing;
-    let sites = if dx > 0.0 { (1.0 / dx).floor() as usize } else { 0 };
-    let mut store = ParticleStore::default();
-    for j in 0..sites {
-        for i in 0..sites {
-            let p = Vec2::new(i as f32 + 0.5, j as f32 + 0.5) * dx;
-            if inside(p - Vec2::splat(0.5)) {
-                store.push(p, Vec2::ZERO);
-            }
-        }
-    }
-    let physics = Physics { solver: SolverKind::Wcsph, gravity: Vec2::ZERO, ..physics };
-    let domain = Aabb { min: Vec2::ZERO, max: Vec2::ONE };
-    Fluid::new(&physics, WallSet::for_physics(domain, vec![], &physics), store)
 }
 
 #[cfg(test)]

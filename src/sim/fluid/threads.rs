@@ -1,7 +1,8 @@
-//! How the passes spread over threads. Every pass is a chunk kernel over contiguous slots, run
-//! in slot order on one thread or on rayon's pool; results come back in chunk order, so a
-//! threaded run is bit-identical to a single-threaded one.
+//! How the passes spread over threads. Every pass is a kernel over tasks (a chunk of contiguous
+//! slots, or a chunk's pair block), run in task order on one thread or on rayon's pool; results
+//! come back in task order, so a threaded run is bit-identical to a single-threaded one.
 
+use super::simd::Lanes;
 use rayon::prelude::*;
 
 /// Particles per parallel work item: large enough to amortise scheduling, small enough to balance.
@@ -36,81 +37,70 @@ impl Threads {
     }
 }
 
-/// Runs `f` compiled with AVX's three-operand encodings where the CPU has them, else as built.
-/// They are the same IEEE operations, so the results are the same bits on either path; what goes
-/// is the register copies SSE's two-operand forms need, a tenth of the passes' instructions.
-/// Checked at run time rather than built for, so the binary still runs on a CPU without AVX.
-/// Only code inlined into `f` is built for AVX: closures passed in are `#[inline(always)]`
-/// ([`vex!`] writes one).
-#[inline(always)]
-pub fn run_vex<R>(f: impl FnOnce() -> R) -> R {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx") {
-        // SAFETY: the CPU has AVX, checked just above.
-        return unsafe { with_avx(f) };
-    }
-    f()
+/// How a pass runs: on which threads, with which vector instructions. Neither changes a bit of
+/// the results.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Exec {
+    /// One thread or rayon's pool.
+    pub threads: Threads,
+    /// The vector instructions.
+    pub lanes: Lanes,
 }
 
-/// `f()` with AVX enabled, so what inlines into it is built for AVX.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx")]
-fn with_avx<R>(f: impl FnOnce() -> R) -> R {
-    f()
-}
-
-/// Evaluates an expression through [`run_vex`], in an `#[inline(always)]` closure so the
-/// expression is built into the AVX path rather than called from it.
-macro_rules! vex {
-    ($body:expr) => {
-        $crate::sim::fluid::threads::run_vex(
+/// Runs `f(index, task)` over `tasks` and returns the results in task order, so anything summed
+/// from them is summed in the same order on any number of threads. Each task runs built with the
+/// lanes' encodings ([`Lanes::run`]): `f` should be `#[inline(always)]` to be built into them.
+pub fn map_tasks<T: Send, R: Send>(
+    exec: Exec,
+    tasks: impl IntoIterator<Item = T>,
+    f: impl Fn(usize, T) -> R + Sync,
+) -> Vec<R> {
+    let lanes = exec.lanes;
+    let run = |(k, t): (usize, T)| {
+        lanes.run(
             #[inline(always)]
-            || $body,
+            || f(k, t),
         )
     };
-}
-pub(crate) use vex;
-
-/// Runs `f(first_slot, chunk)` over chunks of `a` and returns the results in chunk order, so
-/// anything summed from them is summed in the same order on any number of threads.
-pub fn map_chunks<A: Send, R: Send>(threads: Threads, a: &mut [A], f: impl Fn(usize, &mut [A]) -> R + Sync) -> Vec<R> {
-    match threads {
-        Threads::Single => a.chunks_mut(CHUNK).enumerate().map(|(c, a)| vex!(f(c * CHUNK, a))).collect(),
-        Threads::Rayon => a.par_chunks_mut(CHUNK).enumerate().map(|(c, a)| vex!(f(c * CHUNK, a))).collect(),
+    match exec.threads {
+        Threads::Single => tasks.into_iter().enumerate().map(run).collect(),
+        Threads::Rayon => tasks.into_iter().collect::<Vec<T>>().into_par_iter().enumerate().map(run).collect(),
     }
 }
 
-/// Runs `f(first_slot, a_chunk, b_chunk)` over matching chunks of two equal-length slices and
-/// returns the results in chunk order.
+/// Runs `f(first_slot, chunk)` over [`CHUNK`]-slot chunks of `a`; results in chunk order.
+pub fn map_chunks<A: Send, R: Send>(exec: Exec, a: &mut [A], f: impl Fn(usize, &mut [A]) -> R + Sync) -> Vec<R> {
+    map_tasks(
+        exec,
+        a.chunks_mut(CHUNK),
+        #[inline(always)]
+        |c, a| f(c * CHUNK, a),
+    )
+}
+
+/// Runs `f(first_slot, a_chunk, b_chunk)` over matching chunks of two equal-length slices;
+/// results in chunk order.
 pub fn map_chunks2<A: Send, B: Send, R: Send>(
-    threads: Threads,
+    exec: Exec,
     a: &mut [A],
     b: &mut [B],
     f: impl Fn(usize, &mut [A], &mut [B]) -> R + Sync,
 ) -> Vec<R> {
     debug_assert_eq!(a.len(), b.len());
-    match threads {
-        Threads::Single => a
-            .chunks_mut(CHUNK)
-            .zip(b.chunks_mut(CHUNK))
-            .enumerate()
-            .map(|(c, (a, b))| vex!(f(c * CHUNK, a, b)))
-            .collect(),
-        Threads::Rayon => a
-            .par_chunks_mut(CHUNK)
-            .zip(b.par_chunks_mut(CHUNK))
-            .enumerate()
-            .map(|(c, (a, b))| vex!(f(c * CHUNK, a, b)))
-            .collect(),
-    }
+    map_tasks(
+        exec,
+        a.chunks_mut(CHUNK).zip(b.chunks_mut(CHUNK)),
+        #[inline(always)]
+        |c, (a, b)| f(c * CHUNK, a, b),
+    )
 }
 
 /// [`map_chunks2`] for passes that return nothing.
 pub fn for_chunks2<A: Send, B: Send>(
-    threads: Threads,
+    exec: Exec,
     a: &mut [A],
     b: &mut [B],
     f: impl Fn(usize, &mut [A], &mut [B]) + Sync,
 ) {
-    map_chunks2(threads, a, b, f);
+    map_chunks2(exec, a, b, f);
 }

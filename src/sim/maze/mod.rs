@@ -12,12 +12,12 @@ pub mod stats;
 use crate::sim::settings::{ANY, Choice, choice_setting, settings};
 use rand::{Rng, RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 use std::fmt;
 
 /// How the inner walls are chosen.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[cfg_attr(feature = "app", derive(bevy::reflect::Reflect, clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum MazeAlgorithm {
@@ -47,9 +47,10 @@ choice_setting!(MazeAlgorithm);
 
 settings! {
     /// What to generate: the command line's maze flags and the panel's maze section.
-    #[derive(Clone, Copy, Debug, PartialEq)]
+    #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+    #[serde(default, deny_unknown_fields)]
     #[cfg_attr(feature = "app", derive(bevy::reflect::Reflect))]
-    pub struct MazeSettings / MazeBounds, section "maze" {
+    pub struct MazeSettings / MazeBounds / MazePatch, section "maze" {
         /// How inner walls are chosen.
         pub algorithm: MazeAlgorithm = MazeAlgorithm::Threshold, bounds ANY;
         /// Cells across.

@@ -2,17 +2,17 @@
 //! (so no cost grows with the number of walls), the kernel share they hide ([`share`]), the
 //! swept collision that keeps particles out of them ([`collide`]) and the independent check that
 //! none got through ([`crossing`]). Overlapping walls count as their union ([`union`]).
+//!
+//! Walls sit on the geometry and the kernels alone: they take plain numbers (the spacing, the
+//! support radius) and positions, and know nothing of the fluid or its settings.
 
 pub mod collide;
 pub mod crossing;
 pub mod share;
 pub mod union;
 
-use super::fluid::grid::clamped_cell;
-use super::fluid::kernels::Kernels;
-use super::fluid::particles::ParticleStore;
-use super::geom::Aabb;
-use super::physics::Physics;
+use super::geom::{Aabb, clamped_cell};
+use super::kernels::Kernels;
 use glam::Vec2;
 
 /// How a particle's velocity responds to a wall hit.
@@ -106,10 +106,10 @@ impl WallSet {
         set
     }
 
-    /// The walls and domain as the solver with `physics` needs them: cells of h, particles kept
-    /// half a spacing off every surface.
-    pub fn for_physics(domain: Aabb, walls: Vec<Aabb>, physics: &Physics) -> Self {
-        Self::new(domain, walls, physics.h(), Self::default_offset(domain, physics.spacing))
+    /// The walls and domain as a fluid of particle spacing `spacing` and support radius `h` (m)
+    /// needs them: cells of h, particles kept half a spacing off every surface.
+    pub fn for_fluid(domain: Aabb, walls: Vec<Aabb>, spacing: f32, h: f32) -> Self {
+        Self::new(domain, walls, h, Self::default_offset(domain, spacing))
     }
 
     /// The particle offset used by `new` for particle spacing `dx` in a domain: half a spacing
@@ -122,9 +122,14 @@ impl WallSet {
         (0.5 * dx).max(64.0 * f32::EPSILON * extent)
     }
 
-    /// The same walls laid out for `physics` (its h and spacing).
-    pub fn for_new_physics(&self, physics: &Physics) -> Self {
-        Self::for_physics(self.domain, self.given.clone(), physics)
+    /// The same walls laid out for a fluid of another spacing and support radius (m).
+    pub fn relaid(&self, spacing: f32, h: f32) -> Self {
+        Self::for_fluid(self.domain, self.given.clone(), spacing, h)
+    }
+
+    /// The walls as given (sorted), before overlapping ones were cut into disjoint pieces.
+    pub fn given(&self) -> &[Aabb] {
+        &self.given
     }
 
     /// The independent check that no path touched a wall.
@@ -132,11 +137,11 @@ impl WallSet {
         &self.crossing
     }
 
-    /// Moves every particle that sits where none may be (a wall just appeared on it) to the
-    /// nearest free spot; returns how many moved. None is removed.
-    pub fn relocate(&self, store: &mut ParticleStore) -> usize {
+    /// Moves every position that lies where no particle may be (a wall just appeared on it) to
+    /// the nearest free spot; returns how many moved. None is removed.
+    pub fn relocate(&self, positions: &mut [Vec2]) -> usize {
         let mut moved = 0;
-        for p in store.pos.iter_mut() {
+        for p in positions.iter_mut() {
             if self.is_blocked(*p) {
                 *p = self.nearest_free(*p);
                 moved += 1;

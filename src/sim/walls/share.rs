@@ -6,7 +6,7 @@
 //! The 2D cumulative distribution of poly6 comes from tabulated one- and two-wall integrals
 //! (dimensionless, so one table serves every h).
 
-use crate::sim::fluid::kernels::Kernels;
+use crate::sim::kernels::Kernels;
 use glam::Vec2;
 use std::sync::LazyLock;
 

@@ -13,20 +13,19 @@
 //! wall crosses take no part, nor does water no path of water cells joins to air (sealed in, it
 //! has no surface to hold φ to zero), so in a maze of narrow channels the correction does little.
 
-use super::super::grid::clamped_cell;
-use super::super::particles::ParticleStore;
-use super::super::threads::{Threads, map_chunks2};
-use crate::sim::geom::Aabb;
+use crate::sim::fluid::particles::ParticleStore;
+use crate::sim::fluid::threads::{Exec, map_chunks2};
+use crate::sim::geom::{Aabb, clamped_cell};
 use crate::sim::walls::WallSet;
 use glam::Vec2;
 
 /// The cell size in h: four kernel supports, so a cell holds about sixty particles.
 pub const CELL: f32 = 4.0;
 
-/// SOR sweeps per solve, from zero. At the over-relaxation [`CoarseGrid::omega`] chooses they
-/// shrink the slowest error 40-fold in water 16 cells deep (the 8k dam break's column at the
-/// start) and 10⁴-fold in water 5 deep; twice as many moved the dam break's front by 0.1 % and
-/// the tank's pressure by 0.4 % (`docs/measurements.md`).
+/// SOR sweeps per solve, from zero. At the over-relaxation [`CoarseGrid::omega`] chooses, the
+/// slowest error of water as deep as the dam break's column shrinks by over an order of
+/// magnitude, and more sweeps move the results by less than the tests' bounds resolve
+/// (`docs/measurements.md`).
 const SWEEPS: usize = 20;
 
 /// A cell holding at least this share of a full lattice's particles is water.
@@ -49,6 +48,21 @@ enum Kind {
     Water,
     /// A wall crosses it, or its water has no path to air: no flux, no correction.
     Solid,
+}
+
+/// What the correction needs to know of the fluid.
+#[derive(Clone, Copy, Debug)]
+pub struct CoarseFluid {
+    /// Support radius h (m): cells are [`CELL`] h.
+    pub h: f32,
+    /// A particle's share of area, m/ρ₀ (m²).
+    pub volume: f32,
+    /// ρ₀ (kg/m³).
+    pub rest_density: f32,
+    /// The correction's weight w (1).
+    pub weight: f32,
+    /// The longest move (m).
+    pub cap: f32,
 }
 
 /// The coarse grid and the solve's buffers, kept between substeps.
@@ -83,29 +97,17 @@ pub struct CoarseGrid {
 }
 
 impl CoarseGrid {
-    /// Moves every particle by `weight` ∇φ (at most `cap` metres) for the compression in
-    /// `store.density` (ρ₀ `rest_density`), over the domain of `walls` with cells of [`CELL`]
-    /// `h`, the cells `walls` cross taking no part; `volume`
-    /// is a particle's share of area (m²). Leaves `weight` φ per particle in `at`, and returns
-    /// the share of the particles it could move (those outside solid cells; 1 for none).
-    #[allow(clippy::too_many_arguments)]
-    pub(super) fn correct(
-        &mut self,
-        threads: Threads,
-        store: &mut ParticleStore,
-        walls: &WallSet,
-        h: f32,
-        volume: f32,
-        rest_density: f32,
-        weight: f32,
-        cap: f32,
-    ) -> f32 {
-        self.lay_out(walls.domain(), h);
-        self.bin(store, rest_density);
-        self.classify(walls, volume);
+    /// Moves every particle by w ∇φ (at most `fluid.cap` metres) for the compression in
+    /// `store.density`, over the domain of `walls` with cells of [`CELL`] h, the cells `walls`
+    /// cross taking no part. Leaves w φ per particle in `at`, and returns the share of the
+    /// particles it could move (those outside solid cells; 1 for none).
+    pub fn correct(&mut self, exec: Exec, store: &mut ParticleStore, walls: &WallSet, fluid: &CoarseFluid) -> f32 {
+        self.lay_out(walls.domain(), fluid.h);
+        self.bin(store, fluid.rest_density);
+        self.classify(walls, fluid.volume);
         self.solve();
         self.ghosts();
-        self.apply(threads, store, weight, cap)
+        self.apply(exec, store, fluid.weight, fluid.cap)
     }
 
     /// Cells of [`CELL`] h over `domain`, grown until there are at most [`MAX_CELLS`].
@@ -292,12 +294,12 @@ impl CoarseGrid {
     /// Moves each particle by `weight` ∇φ interpolated between cell centres, at most `cap`
     /// metres, and records `weight` φ there; a particle in a solid cell stays. Returns the
     /// share of the particles outside solid cells (1 for none).
-    fn apply(&mut self, threads: Threads, store: &mut ParticleStore, weight: f32, cap: f32) -> f32 {
+    fn apply(&mut self, exec: Exec, store: &mut ParticleStore, weight: f32, cap: f32) -> f32 {
         let mut at = std::mem::take(&mut self.at);
         at.clear();
         at.resize(store.len(), 0.0);
         let grid = &*self;
-        let reached = map_chunks2(threads, &mut store.pos[..], &mut at[..], |_, pos, at| {
+        let reached = map_chunks2(exec, &mut store.pos[..], &mut at[..], |_, pos, at| {
             let mut reached = 0usize;
             for (p, a) in pos.iter_mut().zip(at.iter_mut()) {
                 if grid.kind[grid.cell_of(*p)] == Kind::Solid {
@@ -369,8 +371,17 @@ mod tests {
 
     /// The domain with `walls` in it, for this spacing.
     fn wall_set(walls: Vec<Aabb>) -> WallSet {
-        let physics = crate::sim::physics::Physics { spacing: DX, ..Default::default() };
-        WallSet::for_physics(domain(), walls, &physics)
+        WallSet::for_fluid(domain(), walls, DX, H)
+    }
+
+    /// The fluid of these tests, moves capped at `cap` (m).
+    fn fluid(cap: f32) -> CoarseFluid {
+        CoarseFluid { h: H, volume: DX * DX, rest_density: RHO0, weight: 1.0, cap }
+    }
+
+    /// One thread, portable lanes.
+    fn single() -> Exec {
+        Exec { threads: crate::sim::fluid::threads::Threads::Single, lanes: crate::sim::fluid::simd::Lanes::Portable }
     }
 
     /// Corrects `store` once (weight 1, no cap to speak of) among `walls` and returns each
@@ -378,7 +389,7 @@ mod tests {
     fn moves(store: &mut ParticleStore, walls: Vec<Aabb>) -> Vec<Vec2> {
         let before = store.pos.clone();
         let mut grid = CoarseGrid::default();
-        grid.correct(Threads::Single, store, &wall_set(walls), H, DX * DX, RHO0, 1.0, 10.0 * H);
+        grid.correct(single(), store, &wall_set(walls), &fluid(10.0 * H));
         store.pos.iter().zip(&before).map(|(a, b)| *a - *b).collect()
     }
 
@@ -438,7 +449,7 @@ mod tests {
         let before = store.pos.clone();
         let mut grid = CoarseGrid::default();
         let cap = 0.25 * H;
-        grid.correct(Threads::Single, &mut store, &wall_set(vec![]), H, DX * DX, RHO0, 1.0, cap);
+        grid.correct(single(), &mut store, &wall_set(vec![]), &fluid(cap));
         for (a, b) in store.pos.iter().zip(&before) {
             assert!(a.is_finite() && (*a - *b).length() <= cap * 1.0001, "{b} -> {a}");
         }

@@ -1,19 +1,19 @@
 //! PBF's velocity stage: v = (x* − x)/Δt from the solved positions, then vorticity confinement
 //! and XSPH viscosity over the solve's neighbour pairs.
 
-use super::PbfParams;
 use super::pairs::{PairBlock, PbfScratch};
+use crate::sim::fluid::params::SphParams;
 use crate::sim::fluid::particles::ParticleStore;
-use crate::sim::fluid::threads::{Threads, for_chunks2, map_chunks};
-use crate::sim::fluid::wcsph::SphParams;
+use crate::sim::fluid::threads::{Exec, for_chunks2, map_chunks};
+use crate::sim::physics::Physics;
 use glam::Vec2;
 
 /// Stage 3 for PBF: v = (x* − x)/Δt, then XSPH viscosity and vorticity confinement over the
 /// solve's neighbour pairs. Returns the fastest particle's speed.
 pub fn update_velocities(
-    threads: Threads,
+    exec: Exec,
     params: &SphParams,
-    pbf: &PbfParams,
+    pbf: &Physics,
     scratch: &PbfScratch,
     store: &mut ParticleStore,
     dt: f32,
@@ -25,7 +25,7 @@ pub fn update_velocities(
     {
         let ParticleStore { pos, vel, prev, density, inv_density, .. } = store;
         let (pos, prev, density) = (&pos[..], &prev[..], &density[..]);
-        for_chunks2(threads, &mut vel[..], &mut inv_density[..], |first, v, inv| {
+        for_chunks2(exec, &mut vel[..], &mut inv_density[..], |first, v, inv| {
             for (n, (v, inv)) in v.iter_mut().zip(inv.iter_mut()).enumerate() {
                 let i = first + n;
                 *v = (pos[i] - prev[i]) * inv_dt;
@@ -41,7 +41,7 @@ pub fn update_velocities(
         let (vel_ro, inv) = (&vel[..], &inv_density[..]);
         // ω_i = Σ_j (m/ρ_j) ∇W_ij × (v_j − v_i), a scalar in 2D (grad holds (m/ρ₀)∇W).
         per_particle(
-            threads,
+            exec,
             s,
             &mut pressure_term[..],
             #[inline(always)]
@@ -59,7 +59,7 @@ pub fn update_velocities(
         let strength = pbf.vorticity;
         // The new velocities go to `acc`, which then trades places with `vel`.
         per_particle(
-            threads,
+            exec,
             s,
             &mut acc[..],
             #[inline(always)]
@@ -78,11 +78,11 @@ pub fn update_velocities(
     }
     if pbf.xsph > 0.0 {
         let c = pbf.xsph.clamp(0.0, 1.0);
-        let wall_drag = pbf.wall_drag.clamp(0.0, 1.0);
+        let wall_drag = pbf.wall_xsph.clamp(0.0, 1.0);
         let ParticleStore { vel, inv_density, acc, .. } = store;
         let (vel_ro, inv) = (&vel[..], &inv_density[..]);
         per_particle(
-            threads,
+            exec,
             s,
             &mut acc[..],
             #[inline(always)]
@@ -105,13 +105,13 @@ pub fn update_velocities(
 /// Writes `f(block, index in the block, slot)` for every particle into `out`, a block per task
 /// through the AVX path ([`map_chunks`]); `f` should be `#[inline(always)]` to be built into it.
 fn per_particle<T: Send>(
-    threads: Threads,
+    exec: Exec,
     scratch: &PbfScratch,
     out: &mut [T],
     f: impl Fn(&PairBlock, usize, usize) -> T + Sync,
 ) {
     map_chunks(
-        threads,
+        exec,
         out,
         #[inline(always)]
         |first, out| {
