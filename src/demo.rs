@@ -36,6 +36,8 @@ pub struct DemoOptions {
     pub hide_panel: bool,
     /// Run the simulation's passes on one thread.
     pub single_thread: bool,
+    /// Something for the panel to say from the start (a link's code that was refused).
+    pub notice: Option<String>,
 }
 
 impl Default for DemoOptions {
@@ -47,6 +49,7 @@ impl Default for DemoOptions {
             view: ViewMode::default(),
             hide_panel: false,
             single_thread: false,
+            notice: None,
         }
     }
 }
@@ -132,7 +135,8 @@ pub fn run(scene: Scene, opts: DemoOptions) -> Result<(), String> {
     })
     .add_plugins((MazeflowPlugins::default(), ViewPlugin, UiPlugin))
     .insert_resource(opts.view)
-    .insert_resource(PanelState { visible: !opts.hide_panel });
+    .insert_resource(PanelState { visible: !opts.hide_panel })
+    .insert_resource(crate::ui::world_panel::Notice(opts.notice.clone()));
     if let Some(frames) = scripted {
         app.insert_resource(Script {
             frames,
@@ -148,6 +152,9 @@ pub fn run(scene: Scene, opts: DemoOptions) -> Result<(), String> {
         .add_systems(FixedPostUpdate, crate::web::record_fingerprint)
         .add_systems(Last, crate::web::report);
     load_scene(app.world_mut(), &scene);
+    if let Some(spec) = &scene.maze {
+        app.insert_resource(crate::plugins::sandbox_plugin::MazeConfig(spec.settings));
+    }
     app.insert_resource(SimThreads(Threads::parallel(!opts.single_thread)));
     match app.run() {
         AppExit::Success => Ok(()),

@@ -5,7 +5,7 @@
 
 use crate::headless::{FRAME, create_app};
 use crate::plugins::fluid_plugin::{FluidCounters, Particles, SimThreads, measure};
-use crate::plugins::maze_plugin::{MazeConfig, RegenerateMaze};
+use crate::plugins::sandbox_plugin::{MazeConfig, RegenerateMaze};
 use crate::plugins::scene_plugin::{SceneSources, load_scene};
 use crate::sim::fluid::threads::Threads;
 use crate::sim::maze::MazeSettings;
@@ -49,6 +49,8 @@ pub struct SoakReport {
     pub emitted: u64,
     /// Particles drained.
     pub drained: u64,
+    /// Particles recycled from pockets no water leaves, past the cap's allowance for them.
+    pub recycled: u64,
     /// Particles moved out of walls that appeared on them.
     pub relocated: u64,
     /// Resident memory after the first regeneration (KiB; 0 where the OS does not say).
@@ -93,10 +95,11 @@ pub fn soak(opts: &SoakOptions) -> Result<SoakReport, String> {
             (world.resource::<Particles>().len(), world.resource::<SceneSources>(), world.resource::<FluidCounters>());
         let stats = measure(world);
         let t = c.sim_time;
-        if live as u64 + s.drained + s.erased != fill + s.emitted {
+        if live as u64 + s.removed() != fill + s.emitted {
             return Err(format!(
-                "at t = {t:.3} s: {live} live, but {fill} filled + {} emitted − {} drained",
-                s.emitted, s.drained
+                "at t = {t:.3} s: {live} live, but {fill} filled + {} emitted − {} removed",
+                s.emitted,
+                s.removed()
             ));
         }
         if c.crossed > 0 || stats.escaped > 0 || stats.nonfinite > 0 {
@@ -132,6 +135,7 @@ pub fn soak(opts: &SoakOptions) -> Result<SoakReport, String> {
     report.sim_seconds = c.sim_time;
     report.live = world.resource::<Particles>().len();
     (report.emitted, report.drained, report.relocated) = (s.emitted, s.drained, c.relocated);
+    report.recycled = s.recycled;
     report.rss_end_kib = rss_kib();
     report.rss_max_kib = report.rss_max_kib.max(report.rss_end_kib);
     report.wall_seconds = start.elapsed().as_secs_f64();

@@ -1,12 +1,19 @@
 //! The browser build's line to its page: each frame the app writes what it is doing into the
 //! page's root element as `<html data-mazeflow='{"frame":…}'>`, JSON the page and its browser
-//! test (`web/test.mjs`) read to know it runs, how many particles it holds and whether the count
-//! is exact.
+//! test (`web/test.mjs`) read to know it runs, how many particles it holds, whether the count
+//! is exact and which walls stand. The page's URL carries the maze's share code (`#mf1-…`): it
+//! is read when the page opens and follows every change without adding to the history.
 
+#[cfg(target_arch = "wasm32")]
+use crate::plugins::fluid_plugin::FluidConfig;
 use crate::plugins::fluid_plugin::{FluidCounters, Particles};
 #[cfg(target_arch = "wasm32")]
-use crate::plugins::maze_plugin::MazeConfig;
+use crate::plugins::sandbox_plugin::{MazeConfig, SandboxState};
 use crate::plugins::scene_plugin::SceneSources;
+#[cfg(target_arch = "wasm32")]
+use crate::ui::tools::ActiveTool;
+#[cfg(target_arch = "wasm32")]
+use crate::view::MainCamera;
 use crate::view::ViewMode;
 #[cfg(target_arch = "wasm32")]
 use bevy::diagnostic::FrameCount;
@@ -56,6 +63,18 @@ pub struct Status {
     /// The particle view shown.
     #[serde(serialize_with = "view_name")]
     pub view: ViewMode,
+    /// A hash of the walls, as `mazeflow maze --code CODE --format json` prints it.
+    #[serde(serialize_with = "hex")]
+    pub walls_fingerprint: Option<u64>,
+    /// Steps undo can take back.
+    pub undo: usize,
+    /// Changes to the world laid out so far.
+    pub changes: u64,
+    /// The active tool's name.
+    pub tool: &'static str,
+    /// Where on the page (CSS px from its top-left) the middle of a standing inner maze wall is,
+    /// and whether a wall stands on that edge now: what the browser test taps to toggle.
+    pub probe: Option<(f32, f32, bool)>,
 }
 
 /// The JSON line: a [`Status`] with the counts and clocks around it.
@@ -66,6 +85,7 @@ struct Line {
     emitted: u64,
     drained: u64,
     erased: u64,
+    recycled: u64,
     rebuilds: u64,
     sim_time: f64,
     sim_seconds: f64,
@@ -93,7 +113,7 @@ fn view_name<S: serde::Serializer>(v: &ViewMode, s: S) -> Result<S::Ok, S::Error
     s.serialize_str(v.name())
 }
 
-/// The app's state as one line of JSON: [`Status`], the emitted, drained and erased particle
+/// The app's state as one line of JSON: [`Status`], the emitted, drained, erased and recycled particle
 /// counts, the wall rebuilds, the simulated time (s), the simulation's wall-clock total (s) and
 /// [`CHECK_STEP`].
 pub fn status_json(status: Status, sources: &SceneSources, counters: &FluidCounters) -> String {
@@ -102,6 +122,7 @@ pub fn status_json(status: Status, sources: &SceneSources, counters: &FluidCount
         emitted: sources.emitted,
         drained: sources.drained,
         erased: sources.erased,
+        recycled: sources.recycled,
         rebuilds: counters.wall_rebuilds,
         sim_time: counters.sim_time,
         sim_seconds: counters.wall_seconds,
@@ -111,27 +132,84 @@ pub fn status_json(status: Status, sources: &SceneSources, counters: &FluidCount
     serde_json::to_string(&line).unwrap_or_default()
 }
 
-/// Writes [`status_json`] into the page.
+/// What the report reads besides the fluid.
 #[cfg(target_arch = "wasm32")]
-pub fn report(
-    frame: Res<FrameCount>,
-    particles: Res<Particles>,
-    sources: Res<SceneSources>,
-    counters: Res<FluidCounters>,
-    maze: Res<MazeConfig>,
-    check: Res<CheckFingerprint>,
-    view: Res<ViewMode>,
-) {
-    let live = particles.len();
+#[derive(bevy::ecs::system::SystemParam)]
+pub struct PageParams<'w, 's> {
+    frame: Res<'w, FrameCount>,
+    particles: Res<'w, Particles>,
+    sources: Res<'w, SceneSources>,
+    counters: Res<'w, FluidCounters>,
+    maze: Res<'w, MazeConfig>,
+    check: Res<'w, CheckFingerprint>,
+    view: Res<'w, ViewMode>,
+    sandbox: Option<Res<'w, SandboxState>>,
+    config: Res<'w, FluidConfig>,
+    tool: Res<'w, ActiveTool>,
+    camera: Single<'w, 's, (&'static Camera, &'static GlobalTransform), With<MainCamera>>,
+}
+
+/// Writes [`status_json`] into the page, and the share code into its URL when it changed.
+#[cfg(target_arch = "wasm32")]
+pub fn report(p: PageParams, mut code: Local<Option<((u64, u64), Option<String>)>>, mut shown: Local<Option<String>>) {
+    let live = p.particles.len();
     let n = live.max(1) as f32;
-    let mean_speed = particles.vel.iter().map(|v| v.length()).sum::<f32>() / n;
-    let mean_vx = particles.vel.iter().map(|v| v.x).sum::<f32>() / n;
-    let status = Status { frame: frame.0, live, mean_speed, mean_vx, seed: maze.seed, check: check.0, view: *view };
-    let text = status_json(status, &sources, &counters);
-    if let Some(root) = web_sys::window().and_then(|w| w.document()).and_then(|d| d.document_element()) {
+    let mean_speed = p.particles.vel.iter().map(|v| v.length()).sum::<f32>() / n;
+    let mean_vx = p.particles.vel.iter().map(|v| v.x).sum::<f32>() / n;
+    let state = p.sandbox.as_deref();
+    let (camera, transform) = *p.camera;
+    let probe = state.and_then(|s| probe(s, camera, transform));
+    let status = Status {
+        frame: p.frame.0,
+        live,
+        mean_speed,
+        mean_vx,
+        seed: p.maze.seed,
+        check: p.check.0,
+        view: *p.view,
+        walls_fingerprint: state.map(|s| s.sandbox.walls_fingerprint()),
+        undo: state.map_or(0, |s| s.sandbox.history().0),
+        changes: state.map_or(0, |s| s.changes),
+        tool: p.tool.0.name(),
+        probe,
+    };
+    let text = status_json(status, &p.sources, &p.counters);
+    let Some(window) = web_sys::window() else { return };
+    if let Some(root) = window.document().and_then(|d| d.document_element()) {
         // A page without the attribute only loses the status; the app runs on.
         let _ = root.set_attribute(STATUS_ATTRIBUTE, &text);
     }
+    let now = state.and_then(|s| crate::ui::world_panel::current_code(s, &p.config, &mut code));
+    if now != *shown {
+        if let (Some(c), Ok(history)) = (&now, window.history()) {
+            // Replaced, not pushed: an edit is not a page to go back to.
+            let _ = history.replace_state_with_url(&wasm_bindgen::JsValue::NULL, "", Some(&format!("#{c}")));
+        }
+        *shown = now;
+    }
+}
+
+/// The first inner edge of the maze (in the edges' order) the generated maze has a wall on, and
+/// where its middle is on the page, with whether a wall stands there now.
+#[cfg(target_arch = "wasm32")]
+fn probe(state: &SandboxState, camera: &Camera, transform: &GlobalTransform) -> Option<(f32, f32, bool)> {
+    let spec = state.sandbox.spec()?;
+    let generated = crate::sim::maze::Maze::generate(&spec.settings);
+    let view = state.sandbox.maze()?;
+    let edge = (0..generated.edge_count())
+        .filter_map(|k| generated.edge_at(k))
+        .find(|&e| generated.wall(e) && matches!(generated.edge_cells(e), (Some(_), Some(_))))?;
+    let at = camera.world_to_viewport(transform, view.layout.edge_rect(edge).center().extend(0.0)).ok()?;
+    Some((at.x, at.y, view.built.wall(edge)))
+}
+
+/// The scene the page's URL names with a share code (`#mf1-…`), if it names one, or why the code
+/// could not be read.
+#[cfg(target_arch = "wasm32")]
+pub fn scene_from_url() -> Option<Result<crate::sim::scene::Scene, String>> {
+    let hash = web_sys::window()?.location().hash().ok()?;
+    let code = hash.strip_prefix('#').filter(|c| !c.is_empty())?;
+    Some(crate::sim::play::code::decode(code).and_then(|s| s.scene()))
 }
 
 #[cfg(test)]
@@ -151,6 +229,11 @@ mod tests {
             seed: 9,
             check: Some(0xab),
             view: ViewMode::Speed,
+            walls_fingerprint: Some(0x12),
+            undo: 1,
+            changes: 2,
+            tool: "stir",
+            probe: Some((10.0, 20.0, true)),
         };
         let v: serde_json::Value = serde_json::from_str(&status_json(status, &sources, &counters)).unwrap();
         assert_eq!(v["frame"], 42);
@@ -164,5 +247,7 @@ mod tests {
         assert_eq!(v["mean_vx"], 0.5);
         assert_eq!(v["check"], "00000000000000ab");
         assert_eq!(v["view"], "speed");
+        assert_eq!(v["walls_fingerprint"], "0000000000000012");
+        assert_eq!(v["probe"][2], true);
     }
 }

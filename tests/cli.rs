@@ -188,7 +188,9 @@ fn a_short_soak_checks_every_frame_and_reports() {
     let v: serde_json::Value =
         serde_json::from_str(String::from_utf8_lossy(&o.stdout).lines().last().unwrap()).unwrap();
     assert_eq!((v["frames"].as_u64(), v["regenerations"].as_u64()), (Some(180), Some(6)), "{v}");
-    assert_eq!(v["live"].as_u64().unwrap(), v["emitted"].as_u64().unwrap() - v["drained"].as_u64().unwrap());
-    assert!(v["max_live"].as_u64().unwrap() <= 800);
+    let removed = v["drained"].as_u64().unwrap() + v["recycled"].as_u64().unwrap();
+    assert_eq!(v["live"].as_u64().unwrap(), v["emitted"].as_u64().unwrap() - removed);
+    // The cap, and at most as much again resting in pockets, which the cap does not count.
+    assert!(v["max_live"].as_u64().unwrap() <= 2 * 800);
     assert_one_line_error(&["soak", "--every", "0"], "--every");
 }

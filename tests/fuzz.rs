@@ -230,3 +230,51 @@ fn fuzzed_scenes_are_refused_in_one_line_or_run_cleanly() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A saved maze scene as the panel writes it: a maze with toggles, drawn and erased walls and a
+/// moved source and drain, with physics.
+fn saved_maze() -> String {
+    use mazeflow::sim::geom::Aabb;
+    use mazeflow::sim::maze::MazeSettings;
+    use mazeflow::sim::maze::edits::{Edge, Edit};
+    use mazeflow::sim::scene::pour::{self, PourMaze};
+    let v = |x: f32, y: f32| glam::Vec2::new(x, y);
+    let spec = PourMaze {
+        edits: vec![
+            Edit::Toggle(Edge::Horizontal { col: 2, row: 3 }),
+            Edit::Draw(Aabb::from_corners(v(0.5, 1.0), v(1.0, 1.05))),
+            Edit::Erase(Aabb::from_corners(v(1.2, 2.0), v(1.5, 2.3))),
+        ],
+        source: Some(v(1.0, 3.6)),
+        drain: Some(v(2.0, 0.1)),
+        ..PourMaze::new(MazeSettings { width: 10, height: 9, seed: 17, ..MazeSettings::default() }, 2000)
+    };
+    pour::build(&spec).to_ron()
+}
+
+#[test]
+fn a_thousand_mutated_saved_mazes_load_whole_or_are_refused_in_one_line() {
+    let text = saved_maze();
+    let scene = Scene::from_ron(&text, "saved.ron").expect("the saved scene loads");
+    assert!(scene.maze.is_some());
+    let mut rng = ChaCha8Rng::seed_from_u64(31);
+    let (mut loaded, mut refused) = (0, 0);
+    for case in 0..1000 {
+        let mutated = mutate(&mut rng, &text);
+        match Scene::from_ron(&mutated, "mutated.ron") {
+            // Whatever loads is a whole, valid scene: the checks passed and its walls are laid
+            // out from its maze.
+            Ok(s) => {
+                s.validate().unwrap_or_else(|e| panic!("case {case}: loaded but invalid: {e}"));
+                assert!(s.maze.is_some() || s.walls.is_empty(), "case {case}");
+                loaded += 1;
+            }
+            Err(e) => {
+                assert!(!e.0.contains('\n'), "case {case}: {e}");
+                refused += 1;
+            }
+        }
+    }
+    println!("{loaded} loaded, {refused} refused");
+    assert!(refused > 100 && loaded > 50, "{loaded} loaded, {refused} refused");
+}

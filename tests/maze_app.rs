@@ -6,7 +6,7 @@ mod common;
 use bevy::prelude::*;
 use common::*;
 use mazeflow::plugins::fluid_plugin::{FluidCounters, Particles};
-use mazeflow::plugins::maze_plugin::{MazeConfig, RegenerateMaze};
+use mazeflow::plugins::sandbox_plugin::{MazeConfig, RegenerateMaze};
 use mazeflow::plugins::scene_plugin::SceneSources;
 use mazeflow::sim::maze::MazeSettings;
 
@@ -25,7 +25,8 @@ fn water_poured_into_the_default_maze_drains_at_the_exit() {
     assert_counted(&app, "pouring");
     // Poured water keeps coming and keeps draining: the count stays bounded by the cap.
     run_for(&mut app, 1.0);
-    assert!(app.world().resource::<Particles>().len() <= 500);
+    // The cap, and at most as much again resting in pockets, which the cap does not count.
+    assert!(app.world().resource::<Particles>().len() <= 2 * 500);
     assert_counted(&app, "after a second more");
     assert!(app.world().resource::<SceneSources>().flow_rate > 0.0, "water flows out of the exit");
 }

@@ -1,21 +1,25 @@
 //! One pipeline: the path the demo and `mazeflow headless` run (the Bevy stage systems in a
 //! headless App) and the path the sweep and the benchmarks time (the core's `Simulation`, no Bevy
 //! around it) give bit-identical particle states, for both solvers and the `open` preset, over a
-//! second of the dam break and of the pour scene, with pointer tools, a change of settings and a
-//! maze regenerated on the way.
+//! second of the dam break and of the pour scene, with pointer tools, a change of settings, the
+//! sandbox's edits, undo and redo, and a maze regenerated on the way.
 
 mod common;
 
 use bevy::prelude::*;
 use common::*;
 use mazeflow::plugins::fluid_plugin::{FluidConfig, FluidCounters, Particles};
-use mazeflow::plugins::maze_plugin::{MazeConfig, RegenerateMaze};
+use mazeflow::plugins::sandbox_plugin::{MazeConfig, RegenerateMaze, WorldInput};
 use mazeflow::plugins::scene_plugin::SceneSources;
 use mazeflow::plugins::tool_plugin::UseTool;
-use mazeflow::sim::catalog::{POUR_PARTICLES, pour_scene};
-use mazeflow::sim::maze::{Maze, MazeSettings};
+use mazeflow::sim::catalog::POUR_PARTICLES;
+use mazeflow::sim::geom::Aabb;
+use mazeflow::sim::maze::MazeSettings;
+use mazeflow::sim::maze::edits::{Edge, Edit};
 use mazeflow::sim::physics::{Physics, Preset, SolverKind};
+use mazeflow::sim::play::sandbox::{Change, Input, Sandbox};
 use mazeflow::sim::scene::Scene;
+use mazeflow::sim::scene::pour::{self, PourMaze};
 use mazeflow::sim::simulation::Simulation;
 use mazeflow::sim::tools::Tool;
 
@@ -32,6 +36,8 @@ enum Event {
     Settings(fn(&mut Physics)),
     /// A new maze.
     Regenerate(MazeSettings),
+    /// A change to the world, as the pointer and the panel send it.
+    World(Input),
 }
 
 /// Steps the App and the core side by side for `frames` frames, comparing the particles, the
@@ -39,6 +45,7 @@ enum Event {
 fn lockstep(scene: &Scene, frames: usize, events: &[(usize, Event)]) {
     let mut app = app_for(scene);
     let mut sim = Simulation::from_scene(scene);
+    let mut sandbox = Sandbox::new(scene);
     assert_eq!(app.world().resource::<Particles>().0, sim.fluid.store, "{}: the same start", scene.name);
     let dt = frame(&app);
     for k in 0..frames {
@@ -57,7 +64,14 @@ fn lockstep(scene: &Scene, frames: usize, events: &[(usize, Event)]) {
                 Event::Regenerate(maze) => {
                     app.insert_resource(MazeConfig(*maze));
                     app.world_mut().write_message(RegenerateMaze);
-                    sim.relayout(&pour_scene(&Maze::generate(maze), POUR_PARTICLES));
+                    sandbox.apply(Change::Regenerate(*maze)).unwrap();
+                    sim.relayout(sandbox.scene());
+                }
+                Event::World(input) => {
+                    app.world_mut().write_message(WorldInput(*input));
+                    if sandbox.input(*input).unwrap() != Default::default() {
+                        sim.relayout(sandbox.scene());
+                    }
                 }
             }
         }
@@ -126,13 +140,27 @@ fn the_pour_scene_with_a_regeneration_steps_identically_in_the_app_and_the_core(
     let second = MazeSettings { seed: 7, ..first };
     for (solver, preset) in [(SolverKind::Wcsph, None), (SolverKind::Pbf, None), (SolverKind::Pbf, Some(Preset::Open))]
     {
-        let mut s = pour_scene(&Maze::generate(&first), POUR_PARTICLES);
+        let mut s = pour::build(&PourMaze::new(first, POUR_PARTICLES));
         s.physics.solver = solver;
         if let Some(p) = preset {
             p.apply(&mut s.physics);
         }
+        let at = |x, y| bevy::math::Vec2::new(x, y);
         let events = [
-            (15, Event::Tool(Tool::Erase { at: bevy::math::Vec2::new(0.8, 2.6), radius: 0.3 })),
+            (15, Event::Tool(Tool::Erase { at: at(0.8, 2.6), radius: 0.3 })),
+            (20, Event::World(Input::Change(Change::Edit(Edit::Toggle(Edge::Vertical { col: 3, row: 2 }))))),
+            (
+                22,
+                Event::World(Input::Change(Change::Edit(Edit::Draw(Aabb::from_corners(at(0.3, 1.5), at(1.0, 1.55)))))),
+            ),
+            (
+                24,
+                Event::World(Input::Change(Change::Edit(Edit::Erase(Aabb::from_corners(at(0.5, 1.0), at(0.8, 1.3)))))),
+            ),
+            (26, Event::World(Input::Change(Change::MoveSource(at(1.1, 2.3))))),
+            (27, Event::World(Input::Stroke(Change::MoveSource(at(1.2, 2.3))))),
+            (28, Event::World(Input::Undo)),
+            (29, Event::World(Input::Redo)),
             (30, Event::Regenerate(second)),
             (40, Event::Settings(|p| p.spacing = 0.03)),
         ];

@@ -94,7 +94,7 @@ async function waitFor(page, what, limitMs, pred) {
 }
 
 function exact(s) {
-  return s.live + s.drained + s.erased === s.emitted;
+  return s.live + s.drained + s.erased + s.recycled === s.emitted;
 }
 
 // Counts the screenshot's pixels in a blank page of the same browser: no PNG decoder needed.
@@ -254,7 +254,7 @@ try {
   const after = await waitFor(page, 'N regenerating the maze', 30_000, (s) => s.rebuilds > before.rebuilds);
   if (after.seed === before.seed) fail(`N kept the seed ${before.seed}`);
   if (!exact(after)) fail(`count after N: ${JSON.stringify(after)}`);
-  console.log(`web test: N: seed ${before.seed} -> ${after.seed}, ${after.live} live = ${after.emitted} emitted - ${after.drained} drained - ${after.erased} erased`);
+  console.log(`web test: N: seed ${before.seed} -> ${after.seed}, ${after.live} live = ${after.emitted} emitted - ${after.drained} drained - ${after.erased} erased - ${after.recycled} recycled`);
 
   // V: the debug view's dots, drawn from a float texture (WebGL2 has no storage buffers).
   await page.focus('#mazeflow');

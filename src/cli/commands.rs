@@ -3,8 +3,11 @@
 use super::{Cli, Command, Format, MazeArgs, SceneArgs};
 use crate::demo::DemoOptions;
 use crate::headless::{self, RunOptions};
-use crate::sim::catalog::{self, POUR, POUR_PARTICLES, pour_layout, pour_scene};
-use crate::sim::maze::{Maze, MazeSettings};
+use crate::sim::catalog::{self, POUR, POUR_PARTICLES, pour_layout};
+use crate::sim::maze::MazeSettings;
+use crate::sim::play::code;
+use crate::sim::play::sandbox::{PASSAGE, walls_fingerprint};
+use crate::sim::scene::pour::{self, PourMaze};
 use crate::sim::scene::{MAX_PARTICLES, PARTICLE_COUNT, Scene};
 use crate::soak::{SoakOptions, soak};
 use crate::trade;
@@ -15,14 +18,25 @@ pub(super) fn run(cli: Cli) -> Result<(), String> {
     match cli.command {
         None => {
             let d = cli.demo;
-            let opts = DemoOptions {
+            #[cfg_attr(not(target_arch = "wasm32"), allow(unused_mut))]
+            let mut opts = DemoOptions {
                 window: d.window,
                 frames: d.frames,
                 screenshot: d.screenshot,
                 view: d.view,
                 hide_panel: d.hide_panel,
                 single_thread: d.single_thread,
+                notice: None,
             };
+            // In the browser the page's URL may carry a share code: that maze, or the default
+            // with the panel saying why the code was refused.
+            #[cfg(target_arch = "wasm32")]
+            if let Some(from_url) = crate::web::scene_from_url() {
+                match from_url {
+                    Ok(scene) => return crate::demo::run(scene, opts),
+                    Err(why) => opts.notice = Some(format!("the link's code was not loaded: {why}")),
+                }
+            }
             crate::demo::run(load(&cli.scene)?, opts)
         }
         Some(Command::Headless { scene, seconds, json, dump, single_thread }) => {
@@ -31,7 +45,13 @@ pub(super) fn run(cli: Cli) -> Result<(), String> {
         Some(Command::Soak { scene, seconds, every, json, single_thread }) => {
             soak_command(load(&scene)?, scene.maze.settings()?, seconds, every, json, single_thread)
         }
-        Some(Command::Maze { maze, format }) => maze_command(&maze.settings()?, format),
+        Some(Command::Maze { maze, code, format }) => {
+            let spec = match code {
+                Some(c) => code::decode(&c)?.maze,
+                None => PourMaze::new(maze.settings()?, POUR_PARTICLES),
+            };
+            maze_command(&spec, format)
+        }
         Some(Command::Trade { particles, out }) => trade_command(&particles, &out),
     }
 }
@@ -39,7 +59,19 @@ pub(super) fn run(cli: Cli) -> Result<(), String> {
 /// The scene the flags describe: by name or path, at about `--particles` particles, with the
 /// preset and then the solver applied, checked.
 fn load(args: &SceneArgs) -> Result<Scene, String> {
-    let mut scene = if args.scene == POUR {
+    let mut scene = if let Some(c) = &args.code {
+        let mut scene = code::decode(c)?.scene()?;
+        if let (Some(n), Some(spec)) = (args.particles, scene.maze.as_mut()) {
+            if !PARTICLE_COUNT.contains(&n) {
+                return Err(format!("--particles must be within 1..={MAX_PARTICLES}, got {n}"));
+            }
+            spec.particles = n;
+            let physics = scene.physics;
+            scene = pour::build(spec);
+            scene.physics = physics;
+        }
+        scene
+    } else if args.scene == POUR {
         maze_scene(&args.maze, args.particles)?
     } else {
         let mut scene = catalog::load(&args.scene).map_err(|e| e.to_string())?;
@@ -65,7 +97,7 @@ fn maze_scene(args: &MazeArgs, particles: Option<usize>) -> Result<Scene, String
     if !PARTICLE_COUNT.contains(&n) {
         return Err(format!("--particles must be within 1..={MAX_PARTICLES}, got {n}"));
     }
-    Ok(pour_scene(&Maze::generate(&args.settings()?), n))
+    Ok(pour::build(&PourMaze::new(args.settings()?, n)))
 }
 
 /// Runs `scene` for `seconds` and reports on it.
@@ -130,26 +162,34 @@ fn soak_command(
     Ok(())
 }
 
-/// Prints a maze and its statistics as ASCII art or one JSON object.
-fn maze_command(settings: &MazeSettings, format: Format) -> Result<(), String> {
-    let maze = Maze::generate(settings);
-    let stats = maze.stats();
+/// Prints a maze (its toggles applied) and the statistics of the maze its walls build, as ASCII
+/// art, one JSON object, or its share code.
+fn maze_command(spec: &PourMaze, format: Format) -> Result<(), String> {
+    spec.validate()?;
+    let maze = spec.maze();
+    let scene = pour::build(spec);
+    let layout = pour_layout(&maze);
+    let stats = maze.as_built(&layout, &scene.walls, PASSAGE).stats();
+    let code = code::shortest(spec, &scene.physics);
     match format {
+        Format::Code => println!("{code}"),
         Format::Json => {
-            let layout = pour_layout(&maze);
             let rows = |walls: &[bool], n: usize| walls.chunks(n).map(<[bool]>::to_vec).collect::<Vec<_>>();
             let out = serde_json::json!({
                 "width": maze.width,
                 "height": maze.height,
-                "seed": settings.seed,
-                "algorithm": settings.algorithm,
+                "seed": spec.settings.seed,
+                "algorithm": spec.settings.algorithm,
                 "entry": maze.entry,
                 "exit": maze.exit,
                 "horizontal": rows(&maze.horizontal, maze.width),
                 "vertical": rows(&maze.vertical, maze.width + 1),
                 "cell_size": layout.cell_size,
                 "origin": [layout.origin.x, layout.origin.y],
+                "edits": spec.edits.len(),
                 "stats": stats,
+                "code": code,
+                "walls_fingerprint": format!("{:016x}", walls_fingerprint(&scene.walls)),
             });
             println!("{out}");
         }

@@ -47,6 +47,9 @@ struct SceneArgs {
     /// The solver, overriding the scene's (and the preset's).
     #[arg(long, value_enum)]
     solver: Option<SolverKind>,
+    /// A share code (`mf1-…`): its maze, edits and physics, in place of --scene.
+    #[arg(long, value_name = "CODE", conflicts_with = "scene")]
+    code: Option<String>,
     /// The maze of the `maze` scene.
     #[command(flatten)]
     maze: MazeArgs,
@@ -126,12 +129,15 @@ enum Command {
         #[arg(long)]
         single_thread: bool,
     },
-    /// Generate a maze and print it with its statistics.
+    /// Generate a maze (or read one from a share code) and print it with its statistics.
     #[command(allow_negative_numbers = true)]
     Maze {
         /// The maze.
         #[command(flatten)]
         maze: MazeArgs,
+        /// A share code (`mf1-…`): its maze and edits, in place of the maze flags.
+        #[arg(long, value_name = "CODE")]
+        code: Option<String>,
         /// How to print it.
         #[arg(long, value_enum, default_value_t = Format::Ascii)]
         format: Format,
@@ -143,8 +149,10 @@ enum Command {
 enum Format {
     /// ASCII art and a line of statistics.
     Ascii,
-    /// One JSON object.
+    /// One JSON object, with the share code and the walls' fingerprint.
     Json,
+    /// The share code alone.
+    Code,
 }
 
 /// The maze's settings, for `mazeflow maze` and the `maze` scene; checked against

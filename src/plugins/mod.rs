@@ -6,16 +6,16 @@
 //! |---|---|
 //! | [`FluidPlugin`] | the particles as one resource, the config, the walls, and the substep loop |
 //! | [`ScenePlugin`] | loads a scene into the world and runs its emitters and sinks |
-//! | [`MazePlugin`] | regenerates the pour scene's maze on request while the water flows |
+//! | [`SandboxPlugin`] | the world a player edits: walls toggled, drawn and erased, the source and drain moved, the maze regenerated, undo and redo |
 //! | [`ToolPlugin`] | applies pointer tools to the water, counting what they add and remove |
 
 pub mod fluid_plugin;
-pub mod maze_plugin;
+pub mod sandbox_plugin;
 pub mod scene_plugin;
 pub mod tool_plugin;
 
 pub use fluid_plugin::{FluidPlugin, FluidSubstep, FluidSystems};
-pub use maze_plugin::MazePlugin;
+pub use sandbox_plugin::SandboxPlugin;
 pub use scene_plugin::ScenePlugin;
 pub use tool_plugin::ToolPlugin;
 
@@ -84,7 +84,7 @@ impl PluginGroup for MazeflowPlugins {
         PluginGroupBuilder::start::<Self>()
             .add(FluidPlugin::new(self.schedule))
             .add(ScenePlugin::new(self.schedule))
-            .add(MazePlugin::new(self.schedule))
+            .add(SandboxPlugin::new(self.schedule))
             .add(ToolPlugin::new(self.schedule))
     }
 }

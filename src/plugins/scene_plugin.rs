@@ -8,6 +8,7 @@ use super::SimulationSystems;
 use super::fluid_plugin::{
     FluidClock, FluidConfig, FluidCounters, FluidDomain, FluidSolver, NeighborGrid, Particles, Wall, WallCollider,
 };
+use super::sandbox_plugin::SandboxState;
 use super::tool_plugin::Tools;
 use crate::sim::scene::Scene;
 use crate::sim::scene::sources::Sources;
@@ -56,6 +57,7 @@ pub fn load_scene(world: &mut World, scene: &Scene) {
     world.insert_resource(SceneSources(sources));
     world.insert_resource(Tools(tools));
     world.insert_resource(ActiveScene(scene.clone()));
+    world.insert_resource(SandboxState::new(scene));
 }
 
 fn run_sources(

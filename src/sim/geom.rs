@@ -3,8 +3,9 @@
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
 
-/// An axis-aligned rectangle in metres; `min == max` on one axis is a zero-thickness wall.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+/// An axis-aligned rectangle in metres; `min == max` on one axis is a zero-thickness wall. The
+/// default is the empty box at the origin.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "app", derive(bevy::reflect::Reflect))]
 pub struct Aabb {
     /// Lower-left corner (m).
@@ -61,6 +62,34 @@ impl Aabb {
     pub fn is_valid(&self) -> bool {
         self.min.is_finite() && self.max.is_finite() && self.min.x <= self.max.x && self.min.y <= self.max.y
     }
+}
+
+/// A 64-bit FNV-1a hash of rectangles' corner bits in the order given: with the rectangles
+/// sorted first (as [`sorted`] does), the same set hashes the same in every build and order.
+pub fn fingerprint<'a>(rects: impl IntoIterator<Item = &'a Aabb>) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for r in rects {
+        for v in [r.min.x, r.min.y, r.max.x, r.max.y] {
+            for b in v.to_bits().to_le_bytes() {
+                h = (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
+            }
+        }
+    }
+    h
+}
+
+/// `rects` sorted by their corners' coordinates (total order, so NaNs too have a place).
+pub fn sorted(mut rects: Vec<Aabb>) -> Vec<Aabb> {
+    rects.sort_by(|a, b| {
+        let key = |r: &Aabb| [r.min.x, r.min.y, r.max.x, r.max.y];
+        key(a)
+            .iter()
+            .zip(key(b).iter())
+            .map(|(x, y)| x.total_cmp(y))
+            .find(|o| o.is_ne())
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    rects
 }
 
 /// The cell `(x, y)` of a uniform grid of `cells` (each at least 1) with its lower-left corner

@@ -11,7 +11,8 @@
 //! | 1. geometry | [`geom`], [`kernels`], [`reference`], [`quadtree`], [`maze`] | rectangles and grids, the SPH kernels, published data, the quadtree the benchmark compares, the maze generators (nothing of fluids) |
 //! | 2. walls | [`walls`] | walls and domain: lookups, the kernel share they hide, swept collision |
 //! | 3. fluid | [`fluid`] | the particle store, neighbour grid, WCSPH and PBF, the substep stages and the driver |
-//! | 4. scene | [`scene`], [`catalog`], [`simulation`], [`tools`] | the scene file model and its sources, the scenes known by name, a whole scene stepped without Bevy, what the pointer does to the water |
+//! | 4. scene | [`scene`], [`catalog`], [`simulation`], [`tools`] | the scene file model, its sources and the pour scene, the scenes known by name, a whole scene stepped without Bevy, what the pointer does to the water |
+//! | 5. play | [`play`] | the sandbox's edits and undo, share codes |
 
 pub mod catalog;
 pub mod fluid;
@@ -19,6 +20,7 @@ pub mod geom;
 pub mod kernels;
 pub mod maze;
 pub mod physics;
+pub mod play;
 pub mod quadtree;
 pub mod reference;
 pub mod scene;
@@ -34,7 +36,7 @@ mod tests {
 
     /// Each top-level module of the core and its rank: a module may use only modules of a lower
     /// rank (the table in this module's doc groups them into layers).
-    const RANKS: [(&str, u32); 13] = [
+    const RANKS: [(&str, u32); 14] = [
         ("settings", 0),
         ("physics", 1),
         ("geom", 2),
@@ -48,6 +50,7 @@ mod tests {
         ("tools", 7),
         ("simulation", 8),
         ("catalog", 8),
+        ("play", 9),
     ];
 
     fn rank(module: &str) -> Option<u32> {

@@ -43,6 +43,162 @@ impl Setting for f32 {
     }
 }
 
+/// A bit stream for compact codes (share codes pack settings into one): bits appended most
+/// significant first, and small numbers as Elias gamma codes.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Bits {
+    bytes: Vec<u8>,
+    /// Bits written.
+    len: usize,
+}
+
+impl Bits {
+    /// Appends the low `n` (at most 64) bits of `v`.
+    pub fn put(&mut self, v: u64, n: u32) {
+        for k in (0..n.min(64)).rev() {
+            if self.len.is_multiple_of(8) {
+                self.bytes.push(0);
+            }
+            if (v >> k) & 1 == 1 {
+                let last = self.bytes.len() - 1;
+                self.bytes[last] |= 0x80 >> (self.len % 8);
+            }
+            self.len += 1;
+        }
+    }
+
+    /// Appends `v` ≥ 1 as an Elias gamma code: ⌊log₂ v⌋ zeros, then v's bits.
+    pub fn gamma(&mut self, v: u64) {
+        let v = v.max(1);
+        let n = 63 - v.leading_zeros();
+        self.put(0, n);
+        self.put(v, n + 1);
+    }
+
+    /// Appends `v` ≥ 0 as the gamma code of v + 1.
+    pub fn count(&mut self, v: u64) {
+        match v.checked_add(1) {
+            Some(w) => self.gamma(w),
+            // u64::MAX + 1 does not fit: 64 zeros then the 65-bit value.
+            None => {
+                self.put(0, 64);
+                self.put(1, 1);
+                self.put(0, 64);
+            }
+        }
+    }
+
+    /// The bytes, the last one padded with zeros.
+    pub fn bytes(&self) -> &[u8] {
+        &self.bytes
+    }
+}
+
+/// Reads what [`Bits`] wrote; every read fails cleanly (`None`) past the end or on a code no
+/// writer makes.
+#[derive(Clone, Debug)]
+pub struct BitReader<'a> {
+    bytes: &'a [u8],
+    at: usize,
+}
+
+impl<'a> BitReader<'a> {
+    /// A reader from the first bit of `bytes`.
+    pub fn new(bytes: &'a [u8]) -> Self {
+        Self { bytes, at: 0 }
+    }
+
+    /// The next `n` (at most 64) bits.
+    pub fn take(&mut self, n: u32) -> Option<u64> {
+        let mut v = 0u64;
+        for _ in 0..n.min(64) {
+            let byte = *self.bytes.get(self.at / 8)?;
+            v = (v << 1) | u64::from((byte >> (7 - self.at % 8)) & 1);
+            self.at += 1;
+        }
+        Some(v)
+    }
+
+    /// An Elias gamma code (a value ≥ 1); `None` for a run of more than 63 zeros.
+    pub fn gamma(&mut self) -> Option<u64> {
+        let mut zeros = 0;
+        while self.take(1)? == 0 {
+            zeros += 1;
+            if zeros > 63 {
+                return None;
+            }
+        }
+        let rest = self.take(zeros)?;
+        Some((1u64 << zeros) | rest)
+    }
+
+    /// What [`Bits::count`] wrote (values up to u64::MAX − 1).
+    pub fn count(&mut self) -> Option<u64> {
+        Some(self.gamma()? - 1)
+    }
+
+    /// Bits read so far.
+    pub fn position(&self) -> usize {
+        self.at
+    }
+}
+
+/// A value that packs into a [`Bits`] stream and reads back to the same bits.
+pub trait Packed: Sized {
+    /// Appends the value.
+    fn pack(&self, out: &mut Bits);
+    /// Reads a value back; `None` when the stream does not hold one.
+    fn unpack(input: &mut BitReader) -> Option<Self>;
+}
+
+impl Packed for f32 {
+    fn pack(&self, out: &mut Bits) {
+        out.put(u64::from(self.to_bits()), 32);
+    }
+
+    fn unpack(input: &mut BitReader) -> Option<Self> {
+        Some(f32::from_bits(input.take(32)? as u32))
+    }
+}
+
+impl Packed for Vec2 {
+    fn pack(&self, out: &mut Bits) {
+        self.x.pack(out);
+        self.y.pack(out);
+    }
+
+    fn unpack(input: &mut BitReader) -> Option<Self> {
+        Some(Vec2::new(f32::unpack(input)?, f32::unpack(input)?))
+    }
+}
+
+impl Packed for bool {
+    fn pack(&self, out: &mut Bits) {
+        out.put(u64::from(*self), 1);
+    }
+
+    fn unpack(input: &mut BitReader) -> Option<Self> {
+        Some(input.take(1)? == 1)
+    }
+}
+
+/// Unsigned integers pack as gamma codes, so small ones are short.
+macro_rules! packed_integer {
+    ($($t:ty),*) => {$(
+        impl Packed for $t {
+            fn pack(&self, out: &mut Bits) {
+                out.count(*self as u64);
+            }
+
+            fn unpack(input: &mut BitReader) -> Option<Self> {
+                <$t>::try_from(input.count()?).ok()
+            }
+        }
+    )*};
+}
+
+packed_integer!(u32, u64, usize);
+
 /// Integer settings: always in range after a clamp.
 macro_rules! integer_setting {
     ($($t:ty),*) => {$(
@@ -158,6 +314,18 @@ macro_rules! choice_setting {
                 f.write_str($crate::sim::settings::Choice::name(*self))
             }
         }
+
+        impl $crate::sim::settings::Packed for $t {
+            fn pack(&self, out: &mut $crate::sim::settings::Bits) {
+                let all = <$t as $crate::sim::settings::Choice>::ALL;
+                out.count(all.iter().position(|c| c == self).unwrap_or(0) as u64);
+            }
+
+            fn unpack(input: &mut $crate::sim::settings::BitReader) -> Option<Self> {
+                let all = <$t as $crate::sim::settings::Choice>::ALL;
+                all.get(usize::try_from(input.count()?).ok()?).copied()
+            }
+        }
     };
 }
 
@@ -229,6 +397,55 @@ macro_rules! settings {
             pub fn diff(base: &$name, new: &$name) -> Self {
                 use $crate::sim::settings::Setting;
                 Self { $($field: (!new.$field.same(&base.$field)).then_some(new.$field),)* }
+            }
+
+            /// Appends the fields it sets as (their index in the declaration, their value): the
+            /// index, not the name, so a field must never move once codes carry it.
+            pub fn pack(&self, out: &mut $crate::sim::settings::Bits) {
+                use $crate::sim::settings::Packed;
+                let mut k = 0u64;
+                let mut set = 0u64;
+                $( set += u64::from(self.$field.is_some()); )*
+                out.count(set);
+                $(
+                    if let Some(v) = &self.$field {
+                        out.count(k);
+                        v.pack(out);
+                    }
+                    k += 1;
+                )*
+                let _ = k;
+            }
+
+            /// Reads back what [`Self::pack`] wrote: fields in increasing index order, each at
+            /// most once, each index one this build knows (the message names what is wrong).
+            pub fn unpack(input: &mut $crate::sim::settings::BitReader) -> Result<Self, String> {
+                use $crate::sim::settings::Packed;
+                let short = || format!("the {} settings end too soon", $section);
+                let n = input.count().ok_or_else(short)?;
+                let mut patch = Self::NONE;
+                let mut last: Option<u64> = None;
+                for _ in 0..n {
+                    let index = input.count().ok_or_else(short)?;
+                    if last.is_some_and(|l| index <= l) {
+                        return Err(format!("the {} settings are out of order", $section));
+                    }
+                    last = Some(index);
+                    let mut k = 0u64;
+                    let mut known = false;
+                    $(
+                        if k == index {
+                            patch.$field = Some(<$ty>::unpack(input).ok_or_else(short)?);
+                            known = true;
+                        }
+                        k += 1;
+                    )*
+                    let _ = k;
+                    if !known {
+                        return Err(format!("setting {index} of {} is not one this mazeflow knows (a newer one made it)", $section));
+                    }
+                }
+                Ok(patch)
             }
 
             /// The names of the fields it sets, in declaration order.

@@ -2,24 +2,38 @@
 //! exclusive system carries them out, so every control has one implementation.
 
 use super::PanelState;
+use super::tools::{ActiveTool, ToolKind};
 use crate::plugins::fluid_plugin::Particles;
-use crate::plugins::maze_plugin::{MazeConfig, RegenerateMaze};
+use crate::plugins::sandbox_plugin::{MazeConfig, RegenerateMaze, WorldInput};
 use crate::plugins::scene_plugin::SceneSources;
-use crate::view::ViewMode;
+use crate::plugins::scene_plugin::load_scene;
+use crate::sim::play::sandbox::{Change, Input};
+use crate::sim::scene::Scene;
+use crate::view::{ViewMode, ViewZoom};
 use bevy::app::FixedMain;
 use bevy::prelude::*;
 use bevy_egui::input::EguiWantsInput;
 
 /// The keys, as the panel and the README list them.
-pub const KEYS: [(&str, &str); 7] = [
+pub const KEYS: [(&str, &str); 12] = [
+    ("1 – 9", "pick a tool"),
+    ("Ctrl+Z", "undo a change to the world"),
+    ("Ctrl+Shift+Z, Ctrl+Y", "redo"),
     ("Space", "pause / resume"),
     ("S", "single step (while paused)"),
-    ("C", "reset water"),
+    ("C", "remove all the water"),
     ("R", "regenerate the maze"),
     ("N", "new seed and regenerate"),
     ("V", "next view: water, speed, density, pressure"),
     ("H", "hide / show this panel"),
+    ("F", "fit the view to the maze"),
+    ("arrows", "pan the view"),
 ];
+
+/// Opens a scene in place of the one running: its world, its physics and fresh water (from the
+/// panel's code field or a saved scene; the core checked it already).
+#[derive(Message, Clone, Debug)]
+pub struct OpenScene(pub Scene);
 
 /// Something the user asked the demo to do, from a key or a panel button.
 #[derive(Message, Clone, Copy, Debug, PartialEq, Eq)]
@@ -38,12 +52,38 @@ pub enum DemoAction {
     TogglePanel,
     /// Cycle the particle view.
     NextView,
+    /// Take the last change to the world back.
+    Undo,
+    /// Make the last undone change again.
+    Redo,
+    /// Back to the world as generated or loaded (one step of undo).
+    Revert,
+    /// Pick a tool for the left button.
+    PickTool(ToolKind),
+    /// Back to the view that fits the whole maze.
+    FitView,
 }
 
 /// The keys' actions, unless an egui text field has the keyboard.
 pub(super) fn keys(keys: Res<ButtonInput<KeyCode>>, egui: Res<EguiWantsInput>, mut actions: MessageWriter<DemoAction>) {
     if egui.wants_any_keyboard_input() {
         return;
+    }
+    let ctrl = keys.any_pressed([KeyCode::ControlLeft, KeyCode::ControlRight, KeyCode::SuperLeft, KeyCode::SuperRight]);
+    let shift = keys.any_pressed([KeyCode::ShiftLeft, KeyCode::ShiftRight]);
+    if ctrl {
+        if keys.just_pressed(KeyCode::KeyZ) {
+            actions.write(if shift { DemoAction::Redo } else { DemoAction::Undo });
+        }
+        if keys.just_pressed(KeyCode::KeyY) {
+            actions.write(DemoAction::Redo);
+        }
+        return;
+    }
+    for tool in ToolKind::ALL {
+        if keys.just_pressed(tool.key()) {
+            actions.write(DemoAction::PickTool(tool));
+        }
     }
     let map = [
         (KeyCode::Space, DemoAction::TogglePause),
@@ -53,10 +93,22 @@ pub(super) fn keys(keys: Res<ButtonInput<KeyCode>>, egui: Res<EguiWantsInput>, m
         (KeyCode::KeyN, DemoAction::NewSeed),
         (KeyCode::KeyH, DemoAction::TogglePanel),
         (KeyCode::KeyV, DemoAction::NextView),
+        (KeyCode::KeyF, DemoAction::FitView),
     ];
     for (key, action) in map {
         if keys.just_pressed(key) {
             actions.write(action);
+        }
+    }
+}
+
+/// Opens the scenes the panel asked for (the last one wins), the maze settings following.
+pub fn open_scenes(world: &mut World) {
+    let opened = world.resource_mut::<Messages<OpenScene>>().drain().last();
+    if let Some(OpenScene(scene)) = opened {
+        load_scene(world, &scene);
+        if let Some(spec) = &scene.maze {
+            world.resource_mut::<MazeConfig>().0 = spec.settings;
         }
     }
 }
@@ -95,7 +147,44 @@ pub fn apply_actions(world: &mut World) {
                 let mut mode = world.resource_mut::<ViewMode>();
                 *mode = mode.next();
             }
+            DemoAction::Undo => {
+                world.write_message(WorldInput(Input::Undo));
+            }
+            DemoAction::Redo => {
+                world.write_message(WorldInput(Input::Redo));
+            }
+            DemoAction::Revert => {
+                world.write_message(WorldInput(Input::Change(Change::Revert)));
+            }
+            DemoAction::PickTool(tool) => world.resource_mut::<ActiveTool>().0 = tool,
+            DemoAction::FitView => world.resource_mut::<ViewZoom>().reset(),
         }
+    }
+}
+
+/// The arrow keys pan the view, half its height a second.
+pub(super) fn pan_keys(
+    keys: Res<ButtonInput<KeyCode>>,
+    egui: Res<EguiWantsInput>,
+    real: Res<Time<Real>>,
+    window: Single<&Window, With<bevy::window::PrimaryWindow>>,
+    mut zoom: ResMut<ViewZoom>,
+) {
+    if egui.wants_any_keyboard_input() {
+        return;
+    }
+    let dir = [
+        (KeyCode::ArrowLeft, -Vec2::X),
+        (KeyCode::ArrowRight, Vec2::X),
+        (KeyCode::ArrowUp, Vec2::Y),
+        (KeyCode::ArrowDown, -Vec2::Y),
+    ]
+    .iter()
+    .filter(|(k, _)| keys.pressed(*k))
+    .fold(Vec2::ZERO, |a, (_, d)| a + *d);
+    if dir != Vec2::ZERO {
+        let speed = 0.5 * window.height() * zoom.metres_per_px();
+        zoom.pan_by(dir * speed * real.delta_secs());
     }
 }
 
@@ -109,8 +198,8 @@ pub fn step_once(world: &mut World) {
     *world.resource_mut::<Time>() = saved;
 }
 
-/// Removes every particle and restarts the source counts, so live = emitted − drained − erased
-/// keeps holding.
+/// Removes every particle and restarts the source counts, so live = emitted − drained − erased −
+/// recycled keeps holding.
 pub fn reset_water(world: &mut World) {
     world.resource_mut::<Particles>().remove_where(|_| true);
     world.resource_mut::<SceneSources>().reset_counts();

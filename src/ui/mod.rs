@@ -1,16 +1,21 @@
-//! `UiPlugin`: the demo's controls. The egui panel ([`panel`]), the keys and the panel's buttons
-//! as actions ([`actions`]), the pointer as tool messages ([`pointer`]) and a frame meter.
-//! Pointer tools run after egui has read the frame's input, and not at all while the pointer is
-//! over the panel.
+//! `UiPlugin`: the demo's controls. The egui panel ([`panel`], its sandbox sections in
+//! [`world_panel`]), the keys and the panel's buttons as actions ([`actions`]), the toolbar's
+//! tools ([`tools`]), the pointer as tool and world messages ([`pointer`]), saved scenes
+//! ([`storage`]) and a frame meter. Pointer tools run after egui has read the frame's input, and
+//! not at all while the pointer is over the panel.
 
 pub mod actions;
 pub mod panel;
 pub mod pointer;
+pub mod storage;
+pub mod tools;
+pub mod world_panel;
 
 use crate::plugins::fluid_plugin::{FluidCounters, measure};
+use crate::plugins::sandbox_plugin::SandboxSystems;
 use crate::plugins::tool_plugin::ToolSystems;
 use crate::sim::fluid::stats::FluidStats;
-use actions::DemoAction;
+use actions::{DemoAction, OpenScene};
 use bevy::platform::time::Instant;
 use bevy::prelude::*;
 use bevy_egui::input::egui_wants_any_pointer_input;
@@ -58,20 +63,45 @@ impl Plugin for UiPlugin {
             .init_resource::<PanelState>()
             .init_resource::<FrameMeter>()
             .init_resource::<pointer::Brush>()
+            .init_resource::<tools::ActiveTool>()
+            .init_resource::<world_panel::Notice>()
             .add_message::<DemoAction>()
-            .add_systems(Update, (actions::keys, meter))
-            .add_systems(EguiPrimaryContextPass, panel::panel)
+            .add_message::<OpenScene>()
+            .add_systems(Update, (actions::keys, actions::pan_keys, meter))
+            .add_systems(EguiPrimaryContextPass, (panel::panel, tool_label))
             .add_systems(
                 PostUpdate,
                 (
                     // Egui's view of this frame's input is complete only after it processed it.
-                    pointer::pointer.run_if(not(egui_wants_any_pointer_input)).before(ToolSystems),
+                    pointer::pointer
+                        .run_if(not(egui_wants_any_pointer_input))
+                        .before(ToolSystems)
+                        .before(SandboxSystems),
                     actions::apply_actions,
+                    actions::open_scenes,
                 )
                     .chain()
                     .after(EguiPostUpdateSet::ProcessOutput),
             );
     }
+}
+
+/// The active tool's name beside the pointer, where it is over the world.
+fn tool_label(
+    mut cx: bevy_egui::EguiContexts,
+    tool: Res<tools::ActiveTool>,
+    window: Single<&Window, With<bevy::window::PrimaryWindow>>,
+) -> Result {
+    let ctx = cx.ctx_mut()?;
+    let Some(at) = window.cursor_position() else { return Ok(()) };
+    if ctx.is_pointer_over_egui() {
+        return Ok(());
+    }
+    let pos = bevy_egui::egui::pos2(at.x + 16.0, at.y + 12.0);
+    bevy_egui::egui::Area::new("tool label".into()).fixed_pos(pos).interactable(false).show(ctx, |ui| {
+        ui.label(bevy_egui::egui::RichText::new(tool.0.name()).small().color(bevy_egui::egui::Color32::from_gray(220)));
+    });
+    Ok(())
 }
 
 /// Counts frames over the last second and measures the fluid.

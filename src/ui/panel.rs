@@ -2,11 +2,13 @@
 //! range is the setting's own bounds ([`Physics::BOUNDS`], [`MazeSettings::BOUNDS`]): egui
 //! clamps a value to its widget's range, so a narrower range would rewrite what a scene set.
 
-use super::actions::{DemoAction, KEYS};
+use super::actions::{DemoAction, KEYS, OpenScene};
 use super::pointer::POINTER;
+use super::tools::ActiveTool;
+use super::world_panel::{self, Notice, WorldFields};
 use super::{FrameMeter, PANEL_WIDTH, PanelState};
 use crate::plugins::fluid_plugin::{FluidConfig, FluidCounters};
-use crate::plugins::maze_plugin::{CurrentMaze, MazeConfig};
+use crate::plugins::sandbox_plugin::{MazeConfig, SandboxState};
 use crate::plugins::scene_plugin::SceneSources;
 use crate::sim::maze::{MazeAlgorithm, MazeSettings};
 use crate::sim::physics::{Material, Physics, Preset, SolverKind};
@@ -20,10 +22,13 @@ use bevy_egui::{EguiContexts, egui};
 
 #[derive(SystemParam)]
 pub(super) struct PanelParams<'w> {
-    panel: Res<'w, PanelState>,
+    panel: ResMut<'w, PanelState>,
     inset: ResMut<'w, ViewInset>,
     maze: ResMut<'w, MazeConfig>,
-    current: Option<Res<'w, CurrentMaze>>,
+    sandbox: Option<Res<'w, SandboxState>>,
+    tool: ResMut<'w, ActiveTool>,
+    notice: ResMut<'w, Notice>,
+    open: MessageWriter<'w, OpenScene>,
     fluid: ResMut<'w, FluidConfig>,
     sources: ResMut<'w, SceneSources>,
     look: ResMut<'w, WaterLook>,
@@ -47,14 +52,38 @@ fn flat_style(ctx: &egui::Context) {
     ctx.tessellation_options_mut(|o| o.feathering = false);
 }
 
+/// A window narrower than this (logical px) starts with the panel hidden, as a phone's does: the
+/// maze fills the screen and the Panel button brings the panel over it.
+pub const SMALL_SCREEN: f32 = 600.0;
+
 /// Draws the panel, and writes back only what the user changed, so an idle panel triggers no
-/// rebuilds.
-pub(super) fn panel(mut cx: EguiContexts, mut p: PanelParams, mut styled: Local<bool>) -> Result {
+/// rebuilds. The button in the corner hides and shows it.
+pub(super) fn panel(
+    mut cx: EguiContexts,
+    mut p: PanelParams,
+    mut styled: Local<bool>,
+    mut fields: Local<WorldFields>,
+) -> Result {
     let ctx = cx.ctx_mut()?;
     if !*styled {
         flat_style(ctx);
         *styled = true;
+        if ctx.viewport_rect().width() < SMALL_SCREEN {
+            p.panel.visible = false;
+        }
     }
+    // Big enough for a finger, clear of the panel when it is shown.
+    let corner = if p.panel.visible {
+        egui::pos2(PANEL_WIDTH.min(ctx.viewport_rect().width() - 90.0), 4.0)
+    } else {
+        egui::pos2(4.0, 4.0)
+    };
+    egui::Area::new("panel button".into()).fixed_pos(corner).show(ctx, |ui| {
+        let label = if p.panel.visible { "Hide" } else { "Panel" };
+        if ui.add(egui::Button::new(label).min_size(egui::vec2(80.0, 36.0))).on_hover_text("H").clicked() {
+            p.panel.visible = !p.panel.visible;
+        }
+    });
     if !p.panel.visible {
         if p.inset.0 != 0.0 {
             p.inset.0 = 0.0;
@@ -67,6 +96,9 @@ pub(super) fn panel(mut cx: EguiContexts, mut p: PanelParams, mut styled: Local<
     let mut mode = *p.mode;
     let mut emitters: Vec<EmitterState> = p.sources.emitters.clone();
     let mut actions = Vec::new();
+    let mut tool = *p.tool;
+    let mut notice = p.notice.clone();
+    let mut open = Vec::new();
     let mut root = egui::Ui::new(
         ctx.clone(),
         "root".into(),
@@ -83,9 +115,11 @@ pub(super) fn panel(mut cx: EguiContexts, mut p: PanelParams, mut styled: Local<
         egui::Panel::left("controls").exact_size(PANEL_WIDTH).resizable(false).frame(frame).show(&mut root, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| {
                 ui.heading("mazeflow");
+                world_panel::tools_section(ui, &mut tool, p.sandbox.as_deref(), &mut actions);
                 stats_section(ui, &p.meter, &p.counters, &p.sources, &p.time);
                 controls_section(ui, p.time.is_paused(), &mut actions);
-                maze_section(ui, &mut maze, p.current.as_deref(), &mut actions);
+                maze_section(ui, &mut maze, p.sandbox.as_deref(), &mut actions);
+                world_panel::world_section(ui, p.sandbox.as_deref(), &p.fluid, &mut fields, &mut notice, &mut open);
                 fluid_section(ui, &mut fluid, &mut emitters);
                 view_section(ui, &mut mode, &mut look);
                 help_section(ui);
@@ -110,6 +144,13 @@ pub(super) fn panel(mut cx: EguiContexts, mut p: PanelParams, mut styled: Local<
     if emitters != p.sources.emitters {
         p.sources.emitters = emitters;
     }
+    if tool != *p.tool {
+        *p.tool = tool;
+    }
+    if notice != *p.notice {
+        *p.notice = notice;
+    }
+    p.open.write_batch(open);
     p.actions.write_batch(actions);
     Ok(())
 }
@@ -140,6 +181,12 @@ fn stats_section(ui: &mut egui::Ui, m: &FrameMeter, c: &FluidCounters, s: &Scene
             row("emitted / drained", format!("{} / {}", s.emitted, s.drained));
             row("simulated", format!("{:.1} s{}", c.sim_time, if time.is_paused() { " (paused)" } else { "" }));
         });
+        ui.label(format!("recycled from pockets: {}", s.recycled)).on_hover_text(
+            "Water resting where it can never leave (a dead end below the way through, a closed-off \
+             part) does not count toward the particle cap, so the source keeps pouring. Only when \
+             such pockets hold as much as the cap again is the stillest of their water taken back \
+             to the source.",
+        );
     });
 }
 
@@ -151,7 +198,7 @@ fn controls_section(ui: &mut egui::Ui, paused: bool, actions: &mut Vec<DemoActio
         if ui.add_enabled(paused, egui::Button::new("Step")).clicked() {
             actions.push(DemoAction::Step);
         }
-        if ui.button("Reset water").clicked() {
+        if ui.button("Remove water").on_hover_text("C: the source pours again").clicked() {
             actions.push(DemoAction::ResetWater);
         }
     });
@@ -160,7 +207,7 @@ fn controls_section(ui: &mut egui::Ui, paused: bool, actions: &mut Vec<DemoActio
 fn maze_section(
     ui: &mut egui::Ui,
     maze: &mut MazeSettings,
-    current: Option<&CurrentMaze>,
+    current: Option<&SandboxState>,
     actions: &mut Vec<DemoAction>,
 ) {
     let b = MazeSettings::BOUNDS;
@@ -185,11 +232,11 @@ fn maze_section(
         if ui.button("Regenerate").clicked() {
             actions.push(DemoAction::Regenerate);
         }
-        if let Some(c) = current {
-            let s = &c.stats;
+        if let Some(view) = current.and_then(|c| c.sandbox.maze()) {
+            let s = &view.stats;
             ui.label(format!(
                 "{}: path {} cells, tortuosity {:.2}, {} uphill\ndead ends {:.0} %, reachable {:.0} %, loops {}",
-                if s.solvable { "solvable" } else { "blocked" },
+                if s.solvable { "solvable" } else { "unsolvable" },
                 s.path_length,
                 s.tortuosity,
                 s.uphill_steps,

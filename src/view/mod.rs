@@ -87,6 +87,76 @@ pub const MAX_INSET_SHARE: f32 = 0.5;
 #[derive(Resource, Default, Clone, Copy, Debug, PartialEq)]
 pub struct ViewInset(pub f32);
 
+/// The most the view zooms in over the fitted view (1): a 200-cell maze's cells still fill a
+/// good part of a phone's screen.
+pub const MAX_ZOOM: f32 = 32.0;
+
+/// How far the player zoomed and panned from the view that fits the whole domain beside the
+/// panel. Default: the fitted view.
+#[derive(Resource, Clone, Copy, Debug, PartialEq)]
+pub struct ViewZoom {
+    /// Magnification over the fitted view (1, 1..=[`MAX_ZOOM`]).
+    pub zoom: f32,
+    /// The view's centre less the fitted view's (m).
+    pub pan: Vec2,
+    /// The fitted view's centre (m) and world metres per logical pixel, as the camera last fitted
+    /// them.
+    fitted: (Vec2, f32),
+    /// The domain, which the view's centre stays in.
+    domain: crate::sim::geom::Aabb,
+}
+
+impl Default for ViewZoom {
+    fn default() -> Self {
+        Self { zoom: 1.0, pan: Vec2::ZERO, fitted: (Vec2::ZERO, 1.0), domain: crate::sim::geom::Aabb::default() }
+    }
+}
+
+impl ViewZoom {
+    /// Zooms by `factor` keeping the world point `at` where it is on the screen.
+    pub fn zoom_about(&mut self, factor: f32, at: Vec2) {
+        if !(factor.is_finite() && factor > 0.0 && at.is_finite()) {
+            return;
+        }
+        let zoom = (self.zoom * factor).clamp(1.0, MAX_ZOOM);
+        let ratio = zoom / self.zoom;
+        let centre = self.fitted.0 + self.pan;
+        self.zoom = zoom;
+        self.pan = at + (centre - at) / ratio - self.fitted.0;
+        self.keep_in();
+    }
+
+    /// Moves the view by `delta` world metres.
+    pub fn pan_by(&mut self, delta: Vec2) {
+        if delta.is_finite() {
+            self.pan += delta;
+            self.keep_in();
+        }
+    }
+
+    /// World metres per logical pixel now.
+    pub fn metres_per_px(&self) -> f32 {
+        self.fitted.1 / self.zoom
+    }
+
+    /// Back to the fitted view.
+    pub fn reset(&mut self) {
+        (self.zoom, self.pan) = (1.0, Vec2::ZERO);
+    }
+
+    /// Keeps the view's centre over the domain, and the fitted view unpanned.
+    fn keep_in(&mut self) {
+        if self.zoom <= 1.0 {
+            self.pan = Vec2::ZERO;
+            return;
+        }
+        let (lo, hi) = (self.domain.min - self.fitted.0, self.domain.max - self.fitted.0);
+        if lo.x <= hi.x && lo.y <= hi.y {
+            self.pan = self.pan.clamp(lo, hi);
+        }
+    }
+}
+
 /// The camera that shows the world (and hosts the egui panel).
 #[derive(Component, Debug)]
 pub struct MainCamera;
@@ -109,6 +179,7 @@ impl Plugin for ViewPlugin {
             .init_resource::<ViewMode>()
             .init_resource::<WaterLook>()
             .init_resource::<ViewInset>()
+            .init_resource::<ViewZoom>()
             .configure_sets(Update, (ViewSystems::Camera, ViewSystems::Draw).chain())
             .add_systems(Startup, spawn_camera)
             .add_systems(Update, (fit_camera, draw_walls).in_set(ViewSystems::Camera))
@@ -125,10 +196,11 @@ fn spawn_camera(mut commands: Commands) {
     commands.spawn((Name::new("main camera"), Camera2d, MainCamera, Msaa::Off, bevy_egui::PrimaryEguiContext));
 }
 
-/// Fits the domain into the window right of the panel.
+/// Fits the domain into the window right of the panel, then zooms and pans as the player asked.
 fn fit_camera(
     domain: Res<FluidDomain>,
     inset: Res<ViewInset>,
+    mut zoom: ResMut<ViewZoom>,
     window: Single<&Window, With<PrimaryWindow>>,
     main: Single<(&mut Transform, &mut Projection), With<MainCamera>>,
 ) {
@@ -137,8 +209,14 @@ fn fit_camera(
     let inset = inset.0.clamp(0.0, win.x * MAX_INSET_SHARE);
     let avail = Vec2::new(win.x - inset, win.y).max(Vec2::ONE);
     let size = (domain.size() * (1.0 + 2.0 * MARGIN)).max(Vec2::splat(1e-3));
-    let metres_per_px = (size / avail).max_element();
-    let center = domain.center() - Vec2::X * (0.5 * inset * metres_per_px);
+    let fitted = (size / avail).max_element();
+    let fitted_centre = domain.center() - Vec2::X * (0.5 * inset * fitted);
+    if zoom.fitted != (fitted_centre, fitted) || zoom.domain != domain.0 {
+        (zoom.fitted, zoom.domain) = ((fitted_centre, fitted), domain.0);
+        zoom.keep_in();
+    }
+    let metres_per_px = zoom.metres_per_px();
+    let center = fitted_centre + zoom.pan;
     let target = center.extend(transform.translation.z);
     if transform.translation != target {
         transform.translation = target;

@@ -4,11 +4,12 @@
 use bevy::prelude::*;
 use mazeflow::headless::{Summary, create_app, summarize};
 use mazeflow::plugins::fluid_plugin::{FluidCounters, Particles};
-use mazeflow::plugins::maze_plugin::MazeConfig;
+use mazeflow::plugins::sandbox_plugin::MazeConfig;
 use mazeflow::plugins::scene_plugin::{SceneSources, load_scene};
-use mazeflow::sim::catalog::{builtin, pour_scene};
-use mazeflow::sim::maze::{Maze, MazeSettings};
+use mazeflow::sim::catalog::builtin;
+use mazeflow::sim::maze::MazeSettings;
 use mazeflow::sim::scene::Scene;
+use mazeflow::sim::scene::pour::{self, PourMaze};
 
 /// A built-in scene, optionally at about `particles` particles, edited and checked.
 pub fn scene(name: &str, particles: Option<usize>, edit: impl FnOnce(&mut Scene)) -> Scene {
@@ -56,23 +57,25 @@ pub fn assert_healthy(s: &Summary, what: &str) {
     assert!(s.stats.kinetic_energy.is_finite(), "{what}: kinetic energy {}", s.stats.kinetic_energy);
 }
 
-/// The pour scene through the maze `settings` describe, keeping `particles` live.
+/// The pour scene through the maze `settings` describe, keeping `particles` live: a maze the
+/// sandbox edits.
 pub fn pour_app(settings: MazeSettings, particles: usize) -> App {
-    let mut app = app_for(&pour_scene(&Maze::generate(&settings), particles));
+    let mut app = app_for(&pour::build(&PourMaze::new(settings, particles)));
     app.insert_resource(MazeConfig(settings));
     app
 }
 
-/// Live particles must equal emitted − drained − erased, exactly.
+/// Live particles must equal emitted − drained − erased − recycled, exactly.
 pub fn assert_counted(app: &App, what: &str) {
     let live = app.world().resource::<Particles>().len() as u64;
     let s = app.world().resource::<SceneSources>();
     assert_eq!(
         live,
-        s.emitted - s.drained - s.erased,
-        "{what}: live {live}, emitted {}, drained {}, erased {}",
+        s.emitted - s.removed(),
+        "{what}: live {live}, emitted {}, drained {}, erased {}, recycled {}",
         s.emitted,
         s.drained,
-        s.erased
+        s.erased,
+        s.recycled
     );
 }

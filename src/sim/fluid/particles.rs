@@ -78,6 +78,18 @@ impl ParticleStore {
         removed
     }
 
+    /// Removes the particles in `slots` (sorted and deduplicated here) and returns how many went.
+    pub fn remove_slots(&mut self, slots: &mut Vec<usize>) -> usize {
+        slots.sort_unstable();
+        slots.dedup();
+        slots.retain(|&i| i < self.len());
+        // From the last, so a swap never moves a particle still to be removed.
+        for &i in slots.iter().rev() {
+            self.swap_remove(i);
+        }
+        slots.len()
+    }
+
     fn swap_remove(&mut self, i: usize) {
         self.pos.swap_remove(i);
         self.vel.swap_remove(i);

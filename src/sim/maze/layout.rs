@@ -2,6 +2,7 @@
 //! walls as disjoint rectangles.
 
 use super::Maze;
+use super::edits::Edge;
 use crate::sim::geom::Aabb;
 use glam::Vec2;
 use serde::Serialize;
@@ -18,6 +19,66 @@ pub struct MazeLayout {
 }
 
 impl MazeLayout {
+    /// The world position of grid corner (col, row), the centre of a joint.
+    pub fn corner(&self, col: usize, row: usize) -> Vec2 {
+        self.origin + Vec2::new(col as f32, -(row as f32)) * self.cell_size
+    }
+
+    /// The rectangle edge `e`'s wall fills between the joints at its ends (as
+    /// [`Maze::wall_rects`] lays it out).
+    pub fn edge_rect(&self, e: Edge) -> Aabb {
+        let half = self.wall_thickness / 2.0;
+        match e {
+            Edge::Horizontal { col, row } => {
+                let (a, b) = (self.corner(col as usize, row as usize), self.corner(col as usize + 1, row as usize));
+                Aabb::from_corners(Vec2::new(a.x + half, a.y - half), Vec2::new(b.x - half, b.y + half))
+            }
+            Edge::Vertical { col, row } => {
+                let (a, b) = (self.corner(col as usize, row as usize), self.corner(col as usize, row as usize + 1));
+                Aabb::from_corners(Vec2::new(a.x - half, a.y - half), Vec2::new(b.x + half, b.y + half))
+            }
+        }
+    }
+
+    /// The line through the middle of edge `e`, joint centre to joint centre, as (its fixed
+    /// coordinate, from, to) and the axis it runs along (0: x, 1: y).
+    pub fn edge_line(&self, e: Edge) -> ((f32, f32, f32), usize) {
+        match e {
+            Edge::Horizontal { col, row } => {
+                let (a, b) = (self.corner(col as usize, row as usize), self.corner(col as usize + 1, row as usize));
+                ((a.y, a.x, b.x), 0)
+            }
+            Edge::Vertical { col, row } => {
+                let (a, b) = (self.corner(col as usize, row as usize + 1), self.corner(col as usize, row as usize));
+                ((a.x, a.y, b.y), 1)
+            }
+        }
+    }
+
+    /// The edge of a `width` × `height` maze nearest `p`, and how far its middle line is.
+    pub fn nearest_edge(&self, width: usize, height: usize, p: Vec2) -> Option<(Edge, f32)> {
+        if !(p.is_finite() && width > 0 && height > 0 && self.cell_size > 0.0) {
+            return None;
+        }
+        let q = Vec2::new(p.x - self.origin.x, self.origin.y - p.y) / self.cell_size;
+        let clamp = |v: f32, hi: usize| v.clamp(0.0, hi as f32);
+        // The nearest horizontal edge: the nearest grid row, the column the point is over.
+        let row = clamp(q.y.round(), height) as u32;
+        let col = clamp(q.x.floor(), width - 1) as u32;
+        let horizontal = Edge::Horizontal { col, row };
+        let vcol = clamp(q.x.round(), width) as u32;
+        let vrow = clamp(q.y.floor(), height - 1) as u32;
+        let vertical = Edge::Vertical { col: vcol, row: vrow };
+        let distance = |e: Edge| {
+            let ((line, lo, hi), along) = self.edge_line(e);
+            let nearest =
+                if along == 0 { Vec2::new(p.x.clamp(lo, hi), line) } else { Vec2::new(line, p.y.clamp(lo, hi)) };
+            nearest.distance(p)
+        };
+        let (dh, dv) = (distance(horizontal), distance(vertical));
+        Some(if dh <= dv { (horizontal, dh) } else { (vertical, dv) })
+    }
+
     /// The world rectangle of cell (col, row).
     pub fn cell(&self, col: usize, row: usize) -> Aabb {
         let c = self.cell_size;

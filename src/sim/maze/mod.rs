@@ -6,6 +6,7 @@
 //! Reproducible on every machine: a `u64` seed, ChaCha8, integer comparisons and a fixed wall
 //! order. Rows count from the top (row 0) and columns from the left.
 
+pub mod edits;
 pub mod layout;
 pub mod stats;
 

@@ -30,15 +30,62 @@ impl Maze {
         self.around(cell).filter(|&(e, _)| !self.has(e)).map(|(_, n)| n)
     }
 
-    /// Statistics of the maze as water sees it.
+    /// Per cell, whether water there is off every way from an entry to an exit: in a dead-end
+    /// branch (pruning cells with a single opening, over and over, removes it) or in a part of
+    /// the maze no entry or no exit joins. Water that comes to rest there never leaves.
+    pub fn off_the_way(&self) -> Vec<bool> {
+        let (w, h) = (self.width, self.height);
+        let n = w * h;
+        let entry = |c: usize| c < w && !self.horizontal[c];
+        let exit = |c: usize| c >= (h - 1) * w && !self.horizontal[h * w + c % w];
+        // Parts with an entry and an exit.
+        let mut sets = DisjointSets::new(n);
+        for c in 0..n {
+            for m in self.passages(c) {
+                sets.union(c, m);
+            }
+        }
+        let mut has = vec![(false, false); n];
+        for c in 0..n {
+            let r = sets.find(c);
+            has[r].0 |= entry(c);
+            has[r].1 |= exit(c);
+        }
+        let mut off: Vec<bool> = (0..n).map(|c| has[sets.find(c)] != (true, true)).collect();
+        // Prune the dead ends of the rest: a cell whose openings (passages to cells still on the
+        // way, and its entry or exit) number one at most.
+        let openings = |c: usize, off: &[bool]| {
+            self.passages(c).filter(|&m| !off[m]).count() + usize::from(entry(c)) + usize::from(exit(c))
+        };
+        let mut queue: VecDeque<usize> = (0..n).filter(|&c| !off[c] && openings(c, &off) <= 1).collect();
+        while let Some(c) = queue.pop_front() {
+            if off[c] || openings(c, &off) > 1 {
+                continue;
+            }
+            off[c] = true;
+            queue.extend(self.passages(c).filter(|&m| !off[m]));
+        }
+        off
+    }
+
+    /// Statistics of the maze as water sees it. Water comes in through every opening in the top
+    /// border (the entry, and any a player opened) and leaves through every one in the bottom
+    /// border; the side borders lead nowhere.
     pub fn stats(&self) -> MazeStats {
         let n = self.width * self.height;
-        let (start, goal) = (self.entry, (self.height - 1) * self.width + self.exit);
-        // Breadth-first search from the entry through open passages.
+        let entries: Vec<usize> = (0..self.width).filter(|&c| !self.horizontal[c]).collect();
+        let exits: Vec<usize> = (0..self.width)
+            .filter(|&c| !self.horizontal[self.height * self.width + c])
+            .map(|c| (self.height - 1) * self.width + c)
+            .collect();
+        // Breadth-first search from the entries through open passages.
         let mut dist = vec![usize::MAX; n];
         let mut parent = vec![usize::MAX; n];
-        let mut queue = VecDeque::from([start]);
-        dist[start] = 0;
+        let mut queue = VecDeque::new();
+        for &start in &entries {
+            dist[start] = 0;
+            queue.push_back(start);
+        }
         while let Some(cell) = queue.pop_front() {
             for next in self.passages(cell) {
                 if dist[next] == usize::MAX {
@@ -49,22 +96,26 @@ impl Maze {
             }
         }
         let reachable = dist.iter().filter(|&&d| d != usize::MAX).count();
-        let solvable = dist[goal] != usize::MAX;
-        let (path_cells, uphill) = if solvable {
-            let mut uphill = 0;
-            let mut cell = goal;
-            while cell != start {
-                let prev = parent[cell];
-                uphill += usize::from(cell / self.width < prev / self.width);
-                cell = prev;
+        // The nearest exit, the leftmost of equals.
+        let goal = exits.iter().copied().filter(|&g| dist[g] != usize::MAX).min_by_key(|&g| dist[g]);
+        let solvable = goal.is_some();
+        let (path_cells, uphill) = match goal {
+            Some(goal) => {
+                let mut uphill = 0;
+                let mut cell = goal;
+                while dist[cell] != 0 {
+                    let prev = parent[cell];
+                    uphill += usize::from(cell / self.width < prev / self.width);
+                    cell = prev;
+                }
+                (dist[goal] + 1, uphill)
             }
-            (dist[goal] + 1, uphill)
-        } else {
-            (0, 0)
+            None => (0, 0),
         };
-        // Openings per cell: inner passages plus the entry and exit in the border.
-        let openings =
-            |cell: usize| self.passages(cell).count() + usize::from(cell == start) + usize::from(cell == goal);
+        // Openings per cell: inner passages plus the openings in the top and bottom borders.
+        let openings = |cell: usize| {
+            self.passages(cell).count() + usize::from(entries.contains(&cell)) + usize::from(exits.contains(&cell))
+        };
         let dead_ends = (0..n).filter(|&c| openings(c) == 1).count();
         let open: Vec<Edge> = self.inner_edges().into_iter().filter(|&e| !self.has(e)).collect();
         let passages = open.len();
@@ -90,6 +141,26 @@ impl Maze {
 #[cfg(test)]
 mod tests {
     use super::super::tests::from_ascii;
+
+    #[test]
+    fn dead_ends_and_closed_parts_are_off_the_way() {
+        // Down column 0 to the exit; column 1 a dead end off the bottom cell, column 2 closed off.
+        let maze = from_ascii(
+            "
++  +--+--+
+|  |  |  |
++  +  +--+
+|  |  |  |
++  +  +--+
+|     |  |
++  +--+--+",
+        );
+        let off = maze.off_the_way();
+        let col = |c: usize| (0..3).map(|r| off[r * 3 + c]).collect::<Vec<_>>();
+        assert_eq!(col(0), [false, false, false], "the way through");
+        assert_eq!(col(1), [true, true, true], "the dead end");
+        assert_eq!(col(2), [true, true, true], "the closed part");
+    }
 
     #[test]
     fn stats_of_hand_made_grids() {

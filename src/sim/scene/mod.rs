@@ -1,14 +1,18 @@
-//! Scene files: the domain, walls, fluid blocks, emitters, sinks and physics of a run.
+//! Scene files: the domain, walls, fluid blocks, emitters, sinks and physics of a run, or a maze
+//! the pour scene lays out ([`pour`]).
 //!
-//! Scenes are RON (the format is in the README). Every value is checked when a scene loads, and
-//! a bad one is reported in one line naming the field. The built-in scenes and the pour scene
+//! Scenes are RON (`docs/scenes.md`), versioned ([`SCENE_VERSION`]). Every value is checked when
+//! a scene loads, and a bad one is reported in one line naming the field. The built-in scenes
 //! are in [`crate::sim::catalog`].
 
+pub mod pockets;
+pub mod pour;
 pub mod sources;
 
 use super::geom::Aabb;
 use super::physics::{Physics, Preset};
 use glam::Vec2;
+use pour::PourMaze;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::ops::RangeInclusive;
@@ -22,6 +26,21 @@ pub const PARTICLE_COUNT: RangeInclusive<usize> = 1..=MAX_PARTICLES;
 
 /// The bounds of an emitter's rate (particles/s).
 pub const EMITTER_RATE: RangeInclusive<f32> = 0.0..=1e7;
+
+/// The scene format this build writes, and the newest it reads.
+pub const SCENE_VERSION: u32 = 1;
+
+/// Most walls a scene may hold, drawn ones included: a 200 × 200 maze lays out about 120 000.
+pub const MAX_WALLS: usize = 250_000;
+
+/// Most edits a maze may carry.
+pub const MAX_EDITS: usize = 10_000;
+
+/// Largest side of a domain (m): a toy's world, and far inside f32's exact range.
+pub const MAX_DOMAIN: f32 = 1000.0;
+
+/// Most bytes of scene text read: far more than any scene within the other bounds needs.
+pub const MAX_SCENE_BYTES: usize = 16 << 20;
 
 /// Why a scene could not be used: one line for the user.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -74,9 +93,13 @@ pub struct Sink {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scene {
+    /// The format's version (1 when a file leaves it out).
+    #[serde(default = "first_version")]
+    pub version: u32,
     /// Name shown in summaries.
     pub name: String,
-    /// The box particles live in (m).
+    /// The box particles live in (m); a scene with a `maze` takes the maze's.
+    #[serde(default)]
     pub domain: Aabb,
     /// Rectangles filled with particles at the spacing at the start.
     #[serde(default)]
@@ -96,30 +119,112 @@ pub struct Scene {
     /// A named trade of speed for accuracy, applied over `physics` when the scene loads.
     #[serde(default)]
     pub preset: Option<Preset>,
+    /// A maze the pour scene lays out, with a player's edits: the domain, walls, emitter and sink
+    /// come from it, so a file that has one sets none of those.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub maze: Option<PourMaze>,
+}
+
+fn first_version() -> u32 {
+    1
 }
 
 impl Scene {
-    /// Parses RON text (applying its preset) and checks it; `origin` names the text in messages.
+    /// Parses RON text (laying out its maze, applying its preset) and checks it; `origin` names
+    /// the text in messages.
     pub fn from_ron(text: &str, origin: &str) -> Result<Self, SceneError> {
+        let named = |e: String| SceneError(format!("{origin}: {e}"));
+        if text.len() > MAX_SCENE_BYTES {
+            return Err(named(format!(
+                "the scene is {} bytes, more than the {MAX_SCENE_BYTES} a scene may be",
+                text.len()
+            )));
+        }
         let mut scene: Scene = ron::from_str(text)
             .map_err(|e| SceneError(format!("{origin}:{}:{}: {}", e.span.start.line, e.span.start.col, e.code)))?;
+        if scene.version == 0 || scene.version > SCENE_VERSION {
+            return Err(named(format!(
+                "version {} is not a scene version this mazeflow reads (1..={SCENE_VERSION}); a newer mazeflow wrote it",
+                scene.version
+            )));
+        }
+        if let Some(spec) = scene.maze.take() {
+            scene = scene.with_maze(spec).map_err(named)?;
+        }
         if let Some(preset) = scene.preset {
             preset.apply(&mut scene.physics);
         }
-        scene.validate().map_err(|e| SceneError(format!("{origin}: {e}")))?;
+        scene.validate().map_err(|e| named(e.0))?;
+        Ok(scene)
+    }
+
+    /// This file's settings over the pour scene `spec` lays out: its name, fluid blocks,
+    /// physics and preset, the maze's domain, walls, emitter and sink. A file with a maze that
+    /// sets any of those itself is refused.
+    fn with_maze(self, spec: PourMaze) -> Result<Self, String> {
+        if self.domain != Aabb::default()
+            || !self.walls.is_empty()
+            || !self.emitters.is_empty()
+            || !self.sinks.is_empty()
+        {
+            return Err(
+                "a scene with a maze takes its domain, walls, emitters and sinks from the maze; set none of them"
+                    .into(),
+            );
+        }
+        spec.validate()?;
+        let mut scene = pour::build(&spec.canonical());
+        (scene.name, scene.fluid, scene.physics, scene.preset) = (self.name, self.fluid, self.physics, self.preset);
         Ok(scene)
     }
 
     /// Reads and checks a RON scene file.
     pub fn from_file(path: &str) -> Result<Self, SceneError> {
+        let too_big = |n: u64| {
+            SceneError(format!("{path}: the file is {n} bytes, more than the {MAX_SCENE_BYTES} a scene may be"))
+        };
+        let meta = std::fs::metadata(path).map_err(|e| SceneError(format!("cannot read {path}: {e}")))?;
+        if meta.len() > MAX_SCENE_BYTES as u64 {
+            return Err(too_big(meta.len()));
+        }
         let text = std::fs::read_to_string(path).map_err(|e| SceneError(format!("cannot read {path}: {e}")))?;
         Self::from_ron(&text, path)
+    }
+
+    /// The scene as a file says it, in RON, which [`Self::from_ron`] loads to the same scene: a
+    /// scene with a maze as its `maze:` block (the walls, domain and sources follow from it),
+    /// any other with its walls written out. The preset is not written, as its settings are
+    /// already in `physics`.
+    pub fn to_ron(&self) -> String {
+        let mut file = self.clone();
+        file.version = SCENE_VERSION;
+        file.preset = None;
+        if file.maze.is_some() {
+            (file.domain, file.walls, file.emitters, file.sinks) = (Aabb::default(), vec![], vec![], vec![]);
+        }
+        let config = ron::ser::PrettyConfig::new().depth_limit(3);
+        // Plain numbers, strings and enums: serialising cannot fail.
+        ron::ser::to_string_pretty(&file, config).unwrap_or_default()
     }
 
     /// Checks every value; the message names the first bad one.
     pub fn validate(&self) -> Result<(), SceneError> {
         if !self.domain.is_valid() || self.domain.size().min_element() <= 0.0 {
             return err(format!("domain must be a finite box of positive size, got {}", self.domain));
+        }
+        if self.domain.size().max_element() > MAX_DOMAIN || self.domain.min.abs().max_element() > MAX_DOMAIN {
+            return err(format!("domain must lie within {MAX_DOMAIN} m of the origin, got {}", self.domain));
+        }
+        if self.walls.len() > MAX_WALLS {
+            return err(format!(
+                "the scene has {} walls, more than the {MAX_WALLS} a scene may hold",
+                self.walls.len()
+            ));
+        }
+        for (what, n) in [("fluid", self.fluid.len()), ("emitters", self.emitters.len()), ("sinks", self.sinks.len())] {
+            if n > MAX_WALLS {
+                return err(format!("the scene has {n} {what}, more than the {MAX_WALLS} a scene may hold"));
+            }
         }
         self.physics.validate()?;
         let spacing = self.physics.spacing;

@@ -1,5 +1,7 @@
 //! Emitters and sinks: where particles enter and leave a scene, always counted.
 
+use super::pockets::Pockets;
+use super::pour::{PASSAGE, PourMaze, pour_layout};
 use super::{Emitter, Scene};
 use crate::sim::fluid::particles::ParticleStore;
 use crate::sim::geom::Aabb;
@@ -26,16 +28,35 @@ impl EmitterState {
         Self { emitter, owed: 0.0, next: 0 }
     }
 
+    /// How many particles a step of `dt` seconds would have this emitter place, cap aside.
+    pub fn wanted(&self, dt: f32) -> usize {
+        let owed = self.owed + self.emitter.rate * dt.max(0.0);
+        if owed.is_finite() { owed.floor().min(1e9) as usize } else { 0 }
+    }
+
     /// Emits the particles due after `dt` seconds onto the area's lattice at `spacing`, cycling
     /// through its sites and skipping those inside a wall or with a particle closer than
     /// [`CLEARANCE`] spacings (placing one on another would detonate); returns how many were
     /// added. What cannot be placed now stays owed.
     pub fn emit(&mut self, dt: f32, spacing: f32, store: &mut ParticleStore, walls: &WallSet) -> usize {
+        self.emit_beyond(dt, spacing, store, walls, 0)
+    }
+
+    /// [`Self::emit`] with the cap raised by `beyond` particles (the water resting in pockets,
+    /// which the cap does not count).
+    fn emit_beyond(
+        &mut self,
+        dt: f32,
+        spacing: f32,
+        store: &mut ParticleStore,
+        walls: &WallSet,
+        beyond: usize,
+    ) -> usize {
         self.owed += self.emitter.rate * dt.max(0.0);
         let mut due = self.owed.floor();
         self.owed -= due;
         if let Some(cap) = self.emitter.max_live {
-            due = due.min(cap.saturating_sub(store.len()) as f32);
+            due = due.min(cap.saturating_add(beyond).saturating_sub(store.len()) as f32);
         }
         let area = self.emitter.area;
         let nx = ((area.size().x / spacing).floor() as usize).max(1);
@@ -78,8 +99,13 @@ pub fn drain(store: &mut ParticleStore, sinks: &[Aabb]) -> usize {
 /// How far back the flow rate looks (s).
 const FLOW_MEMORY: f32 = 1.0;
 
+/// The water resting in pockets that a capped source does not count, at most, as a share of its
+/// cap: past it, the stillest of that water is recycled, so the live count stays bounded.
+pub const POCKET_ALLOWANCE: usize = 1;
+
 /// A scene's emitters and sinks with their running state, and the count of every particle that
-/// entered or left, so the live count is always `emitted − drained − erased` plus the fill.
+/// entered or left, so the live count is always `emitted − drained − erased − recycled` plus the
+/// fill.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Sources {
     /// Emitters with their running state.
@@ -92,6 +118,12 @@ pub struct Sources {
     pub drained: u64,
     /// Particles removed by the pointer's eraser so far.
     pub erased: u64,
+    /// Particles taken out of pockets no water leaves, to feed a capped source (see [`Pockets`]).
+    pub recycled: u64,
+    /// The drainage map of the walls and sinks the last recycling saw.
+    pockets: Option<Pockets>,
+    /// The maze the scene lays out, if it is one.
+    maze: Option<PourMaze>,
     /// Simulated time of the first drain (s).
     pub first_drain: Option<f64>,
     /// Particles drained per second, averaged over about the last second (1/s).
@@ -104,6 +136,7 @@ impl Sources {
         Self {
             emitters: scene.emitters.iter().cloned().map(EmitterState::new).collect(),
             sinks: scene.sinks.iter().map(|s| s.area).collect(),
+            maze: scene.maze.clone(),
             ..Self::default()
         }
     }
@@ -121,9 +154,59 @@ impl Sources {
             let blend = (dt / FLOW_MEMORY).min(1.0);
             self.flow_rate += (drained as f32 / dt - self.flow_rate) * blend;
         }
-        for e in &mut self.emitters {
-            self.emitted += e.emit(dt, spacing, store, walls) as u64;
+        for k in 0..self.emitters.len() {
+            let e = &self.emitters[k];
+            let mut beyond = 0;
+            if let Some(cap) = e.emitter.max_live {
+                let wanted = e.wanted(dt);
+                if wanted > cap.saturating_sub(store.len()) {
+                    // Water resting in pockets no water leaves does not count toward the cap, up
+                    // to the cap again; past that the stillest of it is recycled.
+                    let pocketed = self.pocketed(spacing, store, walls);
+                    let allowance = cap.saturating_mul(POCKET_ALLOWANCE);
+                    beyond = pocketed.min(allowance);
+                    let room = cap.saturating_add(beyond).saturating_sub(store.len());
+                    if wanted > room && pocketed > allowance {
+                        self.recycle((wanted - room).min(pocketed - allowance), spacing, store, walls);
+                    }
+                }
+            }
+            self.emitted += self.emitters[k].emit_beyond(dt, spacing, store, walls, beyond) as u64;
         }
+    }
+
+    /// The drainage map of `walls` and the sinks (built again when either changed).
+    fn pockets(&mut self, spacing: f32, walls: &WallSet) -> &Pockets {
+        if !self.pockets.as_ref().is_some_and(|p| p.is_for(walls, &self.sinks)) {
+            let maze = self.maze.as_ref().map(|spec| {
+                let maze = spec.maze();
+                let layout = pour_layout(&maze);
+                (maze.as_built(&layout, walls.given(), PASSAGE), layout)
+            });
+            self.pockets = Some(Pockets::build(walls, &self.sinks, spacing, maze.as_ref().map(|(m, l)| (m, l))));
+        }
+        self.pockets.get_or_insert_with(Pockets::default)
+    }
+
+    /// Particles in pockets no water leaves.
+    fn pocketed(&mut self, spacing: f32, store: &ParticleStore, walls: &WallSet) -> usize {
+        let pockets = self.pockets(spacing, walls);
+        store.pos.iter().filter(|&&p| pockets.trapped(p)).count()
+    }
+
+    /// Removes up to `n` particles that sit where no water ever leaves ([`Pockets`]), the
+    /// stillest first, and counts them as recycled: what a capped source takes once the pockets
+    /// hold more than its allowance.
+    fn recycle(&mut self, n: usize, spacing: f32, store: &mut ParticleStore, walls: &WallSet) {
+        let pockets = self.pockets(spacing, walls);
+        let mut stuck: Vec<(u32, usize)> = (0..store.len())
+            .filter(|&i| pockets.trapped(store.pos[i]))
+            .map(|i| (store.vel[i].length_squared().to_bits(), i))
+            .collect();
+        stuck.sort_unstable();
+        stuck.truncate(n);
+        let mut slots: Vec<usize> = stuck.into_iter().map(|(_, i)| i).collect();
+        self.recycled += store.remove_slots(&mut slots) as u64;
     }
 
     /// Moves the sources to where `scene` puts them (a regenerated maze's entry and exit): each
@@ -138,11 +221,18 @@ impl Sources {
             self.emitters = scene.emitters.iter().cloned().map(EmitterState::new).collect();
         }
         self.sinks = scene.sinks.iter().map(|s| s.area).collect();
+        self.maze = scene.maze.clone();
     }
 
     /// Restarts every count (the water was reset).
     pub fn reset_counts(&mut self) {
-        (self.emitted, self.drained, self.erased, self.first_drain, self.flow_rate) = (0, 0, 0, None, 0.0);
+        (self.emitted, self.drained, self.erased, self.recycled) = (0, 0, 0, 0);
+        (self.first_drain, self.flow_rate) = (None, 0.0);
+    }
+
+    /// Particles that left: drained, erased or recycled.
+    pub fn removed(&self) -> u64 {
+        self.drained + self.erased + self.recycled
     }
 }
 

@@ -11,7 +11,7 @@ pub mod crossing;
 pub mod share;
 pub mod union;
 
-use super::geom::{Aabb, clamped_cell};
+use super::geom::{Aabb, clamped_cell, fingerprint, sorted};
 use super::kernels::Kernels;
 use glam::Vec2;
 
@@ -46,6 +46,8 @@ pub struct WallSet {
     bands: Vec<Aabb>,
     /// The independent check that no path touched a wall.
     crossing: crossing::CrossingCheck,
+    /// [`fingerprint`] of the domain and the walls as given.
+    fingerprint: u64,
     domain: Aabb,
     /// The domain shrunk by the offset: where a free particle may be.
     inner: Aabb,
@@ -68,16 +70,8 @@ impl WallSet {
     /// metres off every surface. The walls are sorted, so the same set given in any order (a
     /// query over wall entities, say) gives the same sums to the last bit, and walls that overlap
     /// count as their union.
-    pub fn new(domain: Aabb, mut walls: Vec<Aabb>, cell: f32, offset: f32) -> Self {
-        walls.sort_by(|a, b| {
-            let key = |r: &Aabb| [r.min.x, r.min.y, r.max.x, r.max.y];
-            key(a)
-                .iter()
-                .zip(key(b).iter())
-                .map(|(x, y)| x.total_cmp(y))
-                .find(|o| o.is_ne())
-                .unwrap_or(std::cmp::Ordering::Equal)
-        });
+    pub fn new(domain: Aabb, walls: Vec<Aabb>, cell: f32, offset: f32) -> Self {
+        let walls = sorted(walls);
         let size = domain.size().max(Vec2::splat(cell));
         let mut cell = cell.max(1e-6);
         while ((size.x / cell).ceil() + 1.0) * ((size.y / cell).ceil() + 1.0) > MAX_WALL_CELLS as f32 {
@@ -89,6 +83,7 @@ impl WallSet {
         let bands = pieces.iter().map(|w| w.inflate(offset)).collect();
         let mut set = Self {
             crossing: crossing::CrossingCheck::new(domain, &walls, cell),
+            fingerprint: fingerprint(std::iter::once(&domain).chain(&walls)),
             given: walls,
             walls: pieces,
             bands,
@@ -125,6 +120,11 @@ impl WallSet {
     /// The same walls laid out for a fluid of another spacing and support radius (m).
     pub fn relaid(&self, spacing: f32, h: f32) -> Self {
         Self::for_fluid(self.domain, self.given.clone(), spacing, h)
+    }
+
+    /// A hash of the domain and the walls as given: equal for the same walls in any order.
+    pub fn fingerprint(&self) -> u64 {
+        self.fingerprint
     }
 
     /// The walls as given (sorted), before overlapping ones were cut into disjoint pieces.
