@@ -38,6 +38,8 @@ pub struct DemoOptions {
     pub single_thread: bool,
     /// Something for the panel to say from the start (a link's code that was refused).
     pub notice: Option<String>,
+    /// A level to play from the start, and what a replay calls it.
+    pub level: Option<(crate::sim::play::level::Level, Option<crate::sim::play::replay::LevelRef>)>,
 }
 
 impl Default for DemoOptions {
@@ -50,6 +52,7 @@ impl Default for DemoOptions {
             hide_panel: false,
             single_thread: false,
             notice: None,
+            level: None,
         }
     }
 }
@@ -152,6 +155,9 @@ pub fn run(scene: Scene, opts: DemoOptions) -> Result<(), String> {
         .add_systems(FixedPostUpdate, crate::web::record_fingerprint)
         .add_systems(Last, crate::web::report);
     load_scene(app.world_mut(), &scene);
+    if let Some((level, level_ref)) = &opts.level {
+        crate::ui::actions::open_level(app.world_mut(), level, level_ref.clone());
+    }
     if let Some(spec) = &scene.maze {
         app.insert_resource(crate::plugins::sandbox_plugin::MazeConfig(spec.settings));
     }

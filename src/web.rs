@@ -10,6 +10,9 @@ use crate::plugins::fluid_plugin::{FluidCounters, Particles};
 #[cfg(target_arch = "wasm32")]
 use crate::plugins::sandbox_plugin::{MazeConfig, SandboxState};
 use crate::plugins::scene_plugin::SceneSources;
+use crate::sim::play::daily;
+use crate::sim::play::level::Level;
+use crate::sim::play::replay::LevelRef;
 #[cfg(target_arch = "wasm32")]
 use crate::ui::tools::ActiveTool;
 #[cfg(target_arch = "wasm32")]
@@ -42,8 +45,30 @@ pub fn record_fingerprint(
     }
 }
 
+/// What the page is told about a level being played.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct LevelStatus {
+    /// Its name.
+    pub name: String,
+    /// `playing`, `won` or `lost`.
+    pub outcome: &'static str,
+    /// Whether it waits for its start, or is paused.
+    pub paused: bool,
+    /// Particles delivered or held, and what the goal asks.
+    pub count: u32,
+    /// What the goal asks.
+    pub goal: u32,
+    /// The run's result once it ended, as `mazeflow replay` prints it.
+    pub result: Option<crate::sim::play::session::RunResult>,
+    /// The run's replay code once it ended.
+    pub replay: Option<String>,
+    /// Where on the page (CSS px) the wall the level's reference solution toggles first is: what
+    /// the browser test taps to win it.
+    pub solution_probe: Option<(f32, f32)>,
+}
+
 /// What the page is told about the app.
-#[derive(Clone, Copy, Debug, Default, Serialize)]
+#[derive(Clone, Debug, Default, Serialize)]
 pub struct Status {
     /// Frames drawn.
     pub frame: u32,
@@ -75,6 +100,8 @@ pub struct Status {
     /// Where on the page (CSS px from its top-left) the middle of a standing inner maze wall is,
     /// and whether a wall stands on that edge now: what the browser test taps to toggle.
     pub probe: Option<(f32, f32, bool)>,
+    /// The level being played, if one is.
+    pub level: Option<LevelStatus>,
 }
 
 /// The JSON line: a [`Status`] with the counts and clocks around it.
@@ -146,6 +173,8 @@ pub struct PageParams<'w, 's> {
     sandbox: Option<Res<'w, SandboxState>>,
     config: Res<'w, FluidConfig>,
     tool: Res<'w, ActiveTool>,
+    level: Option<Res<'w, crate::plugins::level_plugin::LevelState>>,
+    time: Res<'w, Time<Virtual>>,
     camera: Single<'w, 's, (&'static Camera, &'static GlobalTransform), With<MainCamera>>,
 }
 
@@ -172,6 +201,7 @@ pub fn report(p: PageParams, mut code: Local<Option<((u64, u64), Option<String>)
         changes: state.map_or(0, |s| s.changes),
         tool: p.tool.0.name(),
         probe,
+        level: p.level.as_deref().map(|l| level_status(l, state, p.time.is_paused(), camera, transform)),
     };
     let text = status_json(status, &p.sources, &p.counters);
     let Some(window) = web_sys::window() else { return };
@@ -179,13 +209,53 @@ pub fn report(p: PageParams, mut code: Local<Option<((u64, u64), Option<String>)
         // A page without the attribute only loses the status; the app runs on.
         let _ = root.set_attribute(STATUS_ATTRIBUTE, &text);
     }
-    let now = state.and_then(|s| crate::ui::world_panel::current_code(s, &p.config, &mut code));
+    // A level keeps its own link, so a reload plays it again.
+    let now = match p.level.as_deref().and_then(|l| l.level_ref.as_ref()) {
+        Some(r) => Some(level_link(r)),
+        None => state.and_then(|s| crate::ui::world_panel::current_code(s, &p.config, &mut code)),
+    };
     if now != *shown {
         if let (Some(c), Ok(history)) = (&now, window.history()) {
             // Replaced, not pushed: an edit is not a page to go back to.
             let _ = history.replace_state_with_url(&wasm_bindgen::JsValue::NULL, "", Some(&format!("#{c}")));
         }
         *shown = now;
+    }
+}
+
+/// The level's side of the status.
+#[cfg(target_arch = "wasm32")]
+fn level_status(
+    l: &crate::plugins::level_plugin::LevelState,
+    state: Option<&SandboxState>,
+    paused: bool,
+    camera: &Camera,
+    transform: &GlobalTransform,
+) -> LevelStatus {
+    use crate::sim::maze::edits::Edit;
+    use crate::sim::play::level::{Outcome, PlayInput};
+    use crate::sim::play::sandbox::{Change, Input};
+    let first = l.run.level.solution.iter().find_map(|t| match t.input {
+        PlayInput::World(Input::Change(Change::Edit(Edit::Toggle(e)))) => Some(e),
+        _ => None,
+    });
+    let solution_probe = first.zip(state.and_then(|s| s.sandbox.maze())).and_then(|(e, view)| {
+        let at = camera.world_to_viewport(transform, view.layout.edge_rect(e).center().extend(0.0)).ok()?;
+        Some((at.x, at.y))
+    });
+    LevelStatus {
+        name: l.run.level.name.clone(),
+        outcome: match l.run.outcome {
+            None => "playing",
+            Some(Outcome::Won { .. }) => "won",
+            Some(Outcome::Lost { .. }) => "lost",
+        },
+        paused,
+        count: l.run.progress.count,
+        goal: l.run.progress.goal,
+        result: l.result.clone(),
+        replay: l.replay.as_ref().map(|r| r.code()),
+        solution_probe,
     }
 }
 
@@ -203,13 +273,46 @@ fn probe(state: &SandboxState, camera: &Camera, transform: &GlobalTransform) -> 
     Some((at.x, at.y, view.built.wall(edge)))
 }
 
-/// The scene the page's URL names with a share code (`#mf1-…`), if it names one, or why the code
-/// could not be read.
+/// What a page's link opens.
+#[derive(Clone, Debug)]
+pub enum Link {
+    /// A maze from its share code (`#mf1-…`).
+    Scene(Box<crate::sim::scene::Scene>),
+    /// A level of the pack (`#level-3`) or a day's maze (`#daily`, `#daily-2026-12-25`).
+    Level(Box<Level>, LevelRef),
+}
+
+/// What the link text after the `#` opens; one line says why it cannot.
+pub fn link(text: &str) -> Result<Link, String> {
+    let level = |r: LevelRef| r.level().map(|l| Link::Level(Box::new(l), r));
+    if let Some(n) = text.strip_prefix("level-") {
+        let n: u32 = n.parse().map_err(|_| format!("#level-{n}: a level is named by its number, like #level-1"))?;
+        return level(LevelRef::Pack(n));
+    }
+    if text == "daily" {
+        return level(LevelRef::Daily(daily::format_date(daily::today())));
+    }
+    if let Some(date) = text.strip_prefix("daily-") {
+        daily::parse_date(date)?;
+        return level(LevelRef::Daily(date.to_string()));
+    }
+    crate::sim::play::code::decode(text).and_then(|s| s.scene()).map(|s| Link::Scene(Box::new(s)))
+}
+
+/// The link the page's URL holds after its `#`, if it holds one, or why it cannot be opened.
 #[cfg(target_arch = "wasm32")]
-pub fn scene_from_url() -> Option<Result<crate::sim::scene::Scene, String>> {
+pub fn link_from_url() -> Option<Result<Link, String>> {
     let hash = web_sys::window()?.location().hash().ok()?;
-    let code = hash.strip_prefix('#').filter(|c| !c.is_empty())?;
-    Some(crate::sim::play::code::decode(code).and_then(|s| s.scene()))
+    let text = hash.strip_prefix('#').filter(|c| !c.is_empty())?;
+    Some(link(text))
+}
+
+/// The link that opens `level` again, for the URL while it is played.
+pub fn level_link(level: &LevelRef) -> String {
+    match level {
+        LevelRef::Pack(n) => format!("level-{n}"),
+        LevelRef::Daily(date) => format!("daily-{date}"),
+    }
 }
 
 #[cfg(test)]
@@ -234,6 +337,7 @@ mod tests {
             changes: 2,
             tool: "stir",
             probe: Some((10.0, 20.0, true)),
+            level: None,
         };
         let v: serde_json::Value = serde_json::from_str(&status_json(status, &sources, &counters)).unwrap();
         assert_eq!(v["frame"], 42);
@@ -249,5 +353,18 @@ mod tests {
         assert_eq!(v["view"], "speed");
         assert_eq!(v["walls_fingerprint"], "0000000000000012");
         assert_eq!(v["probe"][2], true);
+    }
+
+    #[test]
+    fn links_open_levels_days_and_codes_and_say_why_not() {
+        assert!(matches!(link("level-1"), Ok(Link::Level(l, LevelRef::Pack(1))) if l.name == "First drop"));
+        assert!(matches!(link("daily-2026-12-25"), Ok(Link::Level(_, LevelRef::Daily(d))) if d == "2026-12-25"));
+        assert!(matches!(link("daily"), Ok(Link::Level(..))));
+        assert!(matches!(link("mf1-gAu5OLrH"), Ok(Link::Scene(_))));
+        for bad in ["level-0", "level-999", "level-x", "daily-2026-02-30", "mf1-", "nonsense"] {
+            let e = link(bad).unwrap_err();
+            assert!(!e.is_empty() && !e.contains('\n'), "{bad}: {e}");
+        }
+        assert!(matches!(link(&level_link(&LevelRef::Pack(3))), Ok(Link::Level(_, LevelRef::Pack(3)))));
     }
 }

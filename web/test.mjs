@@ -1,8 +1,11 @@
 // The browser test of the web build (`node web/test.mjs`, after `web/build.sh`): serves web/dist/
 // on 127.0.0.1, opens it in headless Chromium on software WebGL2 and checks that the app runs,
 // that the picture holds water inside the maze, walls and the panel, that N regenerates the maze
-// with the water count exact, that a drag moves the water and that the console stays clean. It
-// prints the load time and the frame rate it saw; any failed check exits 1 with the reason.
+// with the water count exact, that a drag moves the water and that the console stays clean; then
+// that a share code in the URL opens the native walls on a phone's screen, where a tap toggles a
+// wall and Ctrl+Z undoes it; then that the first level, opened from `#level-1`, is won by a click
+// and Space, and that its replay verifies natively with `mazeflow replay`. It prints the load
+// time and the frame rate it saw; any failed check exits 1 with the reason.
 //
 // The app reports itself in <html data-mazeflow='{"frame":…}'> (src/web.rs).
 
@@ -159,15 +162,8 @@ function checkPicture(p) {
   return { maze: [x0, x1, y0, y1], row };
 }
 
-const server = await serve();
-const url = `http://127.0.0.1:${server.address().port}/`;
-const browser = await chromium.launch({
-  executablePath: chromiumPath,
-  args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist'],
-});
-const errors = [];
-try {
-  const page = await browser.newPage({ viewport: { width: WIDTH, height: HEIGHT } });
+// Keeps what a page logs; its errors fail the test at the end.
+function watch(page) {
   page.on('console', (m) => {
     log.push(`${m.type()}: ${m.text()}`);
     // Bevy logs through console.log, its errors marked ERROR; a Rust panic names itself.
@@ -177,6 +173,88 @@ try {
     log.push(`exception: ${e}`);
     errors.push(String(e));
   });
+}
+
+function native(args) {
+  if (!nativeBin) fail(`no native mazeflow binary under ${targetDir} to compare with (set MAZEFLOW_BIN)`);
+  return JSON.parse(execFileSync(nativeBin, args, { encoding: 'utf8' }));
+}
+
+// A share code in the URL opens that maze, the same walls as natively, on a phone's screen with
+// touch: the panel starts collapsed, the maze fits, a tap with the toggle tool toggles a wall and
+// Ctrl+Z takes it back, the URL following each change.
+async function sharedMazeOnAPhone() {
+  const code = 'mf1-gAu5OLrH';
+  const context = await browser.newContext({ viewport: { width: 390, height: 844 }, hasTouch: true, isMobile: true });
+  const page = await context.newPage();
+  watch(page);
+  await page.goto(`${url}#${code}`);
+  const opened = await waitFor(page, 'the shared maze', START_LIMIT_MS, (s) => s.frame > 5 && s.probe !== null);
+  const want = native(['maze', '--code', code, '--format', 'json']).walls_fingerprint;
+  if (opened.walls_fingerprint !== want) fail(`#${code} opened walls ${opened.walls_fingerprint}, natively ${want}`);
+  const [px, py, standing] = opened.probe;
+  if (!(px > 0 && px < 390 && py > 0 && py < 844)) fail(`the probed wall is at ${px}, ${py}: off the phone's screen`);
+  const png = await page.screenshot();
+  if (shots) await writeFile(join(shots, 'phone.png'), png);
+  await page.focus('#mazeflow');
+  await page.keyboard.press('4');
+  await waitFor(page, 'the toggle tool', 10_000, (s) => s.tool === 'toggle wall');
+  await page.touchscreen.tap(px, py);
+  const tapped = await waitFor(page, 'a tap toggling the wall', 20_000, (s) => s.probe && s.probe[2] !== standing);
+  if (tapped.undo !== opened.undo + 1) fail(`after the tap undo holds ${tapped.undo} steps`);
+  if (tapped.walls_fingerprint === want) fail('the tap left the walls as they were');
+  const hash = await page.evaluate(() => location.hash);
+  if (hash === `#${code}` || !hash.startsWith('#mf1-')) fail(`after the tap the URL says ${hash}`);
+  const edited = native(['maze', '--code', hash.slice(1), '--format', 'json']).walls_fingerprint;
+  if (edited !== tapped.walls_fingerprint) fail(`the URL's code ${hash} has walls ${edited}, the page ${tapped.walls_fingerprint}`);
+  await page.keyboard.press('Control+z');
+  const undone = await waitFor(page, 'Ctrl+Z undoing the tap', 20_000, (s) => s.probe && s.probe[2] === standing);
+  if (undone.walls_fingerprint !== want) fail(`after the undo the walls are ${undone.walls_fingerprint}, not ${want}`);
+  if (!exact(undone)) fail(`count after the undo: ${JSON.stringify(undone)}`);
+  console.log(`web test: phone: #${code} opened the native walls ${want}; a tap toggled a wall (URL ${hash}), Ctrl+Z undid it`);
+  await context.close();
+}
+
+// The first level from its link, played as a newcomer would: a click on the wall in the water's
+// way, Space to start the water, the win screen; the replay the page recorded verifies natively
+// to the same result, bit for bit.
+async function firstLevelWon() {
+  const page = await browser.newPage({ viewport: { width: WIDTH, height: HEIGHT } });
+  watch(page);
+  await page.goto(`${url}#level-1`);
+  const ready = await waitFor(page, 'level 1', START_LIMIT_MS, (s) => s.frame > 5 && s.level && s.level.solution_probe);
+  if (!ready.level.paused || ready.level.outcome !== 'playing') fail(`level 1 opened as ${JSON.stringify(ready.level)}`);
+  const [x, y] = ready.level.solution_probe;
+  await page.mouse.click(x, y);
+  await waitFor(page, 'the click toggling the wall', 20_000, (s) => s.undo === 1);
+  await page.focus('#mazeflow');
+  await page.keyboard.press('Space');
+  const won = await waitFor(page, 'the win screen', 120_000, (s) => s.level && s.level.outcome !== 'playing' && s.level.replay);
+  await shoot(page, 'won');
+  if (won.level.outcome !== 'won') fail(`level 1 ended ${JSON.stringify(won.level)}`);
+  const replayed = native(['replay', won.level.replay]);
+  for (const key of ['won', 'seconds', 'stars', 'edits', 'water_used', 'fingerprint']) {
+    if (replayed[key] !== won.level.result[key]) {
+      fail(`the replay's ${key} is ${replayed[key]} natively, ${won.level.result[key]} in the browser`);
+    }
+  }
+  console.log(
+    `web test: level 1 won in ${won.level.result.seconds.toFixed(2)} s with ${won.level.result.stars} stars; ` +
+      `its replay verifies natively (${replayed.fingerprint})`,
+  );
+  await page.close();
+}
+
+const server = await serve();
+const url = `http://127.0.0.1:${server.address().port}/`;
+const browser = await chromium.launch({
+  executablePath: chromiumPath,
+  args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist'],
+});
+const errors = [];
+try {
+  const page = await browser.newPage({ viewport: { width: WIDTH, height: HEIGHT } });
+  watch(page);
 
   const t0 = Date.now();
   await page.goto(url);
@@ -267,6 +345,10 @@ try {
 
   const last = await status(page);
   if (!exact(last)) fail(`count at the end: ${JSON.stringify(last)}`);
+  await page.close();
+
+  await sharedMazeOnAPhone();
+  await firstLevelWon();
 } finally {
   await browser.close();
   server.close();

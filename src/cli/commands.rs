@@ -1,12 +1,16 @@
 //! What each command does, once its flags are parsed.
 
-use super::{Cli, Command, Format, MazeArgs, SceneArgs};
+use super::{Cli, Command, DemoArgs, Format, LevelAction, MazeArgs, SceneArgs};
 use crate::demo::DemoOptions;
 use crate::headless::{self, RunOptions};
 use crate::sim::catalog::{self, POUR, POUR_PARTICLES, pour_layout};
 use crate::sim::maze::MazeSettings;
 use crate::sim::play::code;
+use crate::sim::play::level::{Level, MAX_LEVEL_BYTES};
+use crate::sim::play::replay::{LevelRef, MAX_REPLAY_BYTES, Replay};
 use crate::sim::play::sandbox::{PASSAGE, walls_fingerprint};
+use crate::sim::play::session::Session;
+use crate::sim::play::{daily, pack};
 use crate::sim::scene::pour::{self, PourMaze};
 use crate::sim::scene::{MAX_PARTICLES, PARTICLE_COUNT, Scene};
 use crate::soak::{SoakOptions, soak};
@@ -18,6 +22,7 @@ pub(super) fn run(cli: Cli) -> Result<(), String> {
     match cli.command {
         None => {
             let d = cli.demo;
+            let level = level_of(&d, &cli.scene)?;
             #[cfg_attr(not(target_arch = "wasm32"), allow(unused_mut))]
             let mut opts = DemoOptions {
                 window: d.window,
@@ -27,14 +32,23 @@ pub(super) fn run(cli: Cli) -> Result<(), String> {
                 hide_panel: d.hide_panel,
                 single_thread: d.single_thread,
                 notice: None,
+                level: None,
             };
-            // In the browser the page's URL may carry a share code: that maze, or the default
-            // with the panel saying why the code was refused.
+            if let Some(level) = level {
+                opts.level = Some(level);
+                return crate::demo::run(cli_default_scene()?, opts);
+            }
+            // In the browser the page's URL may carry a share code or name a level: that, or
+            // the default with the panel saying why the link was refused.
             #[cfg(target_arch = "wasm32")]
-            if let Some(from_url) = crate::web::scene_from_url() {
+            if let Some(from_url) = crate::web::link_from_url() {
                 match from_url {
-                    Ok(scene) => return crate::demo::run(scene, opts),
-                    Err(why) => opts.notice = Some(format!("the link's code was not loaded: {why}")),
+                    Ok(crate::web::Link::Scene(scene)) => return crate::demo::run(*scene, opts),
+                    Ok(crate::web::Link::Level(level, level_ref)) => {
+                        opts.level = Some((*level, Some(level_ref)));
+                        return crate::demo::run(cli_default_scene()?, opts);
+                    }
+                    Err(why) => opts.notice = Some(format!("the link was not opened: {why}")),
                 }
             }
             crate::demo::run(load(&cli.scene)?, opts)
@@ -45,6 +59,20 @@ pub(super) fn run(cli: Cli) -> Result<(), String> {
         Some(Command::Soak { scene, seconds, every, json, single_thread }) => {
             soak_command(load(&scene)?, scene.maze.settings()?, seconds, every, json, single_thread)
         }
+        Some(Command::Level { action: LevelAction::List }) => {
+            for (k, l) in pack::pack().iter().enumerate() {
+                println!("{:2}. {} — {}", k + 1, l.name, l.hint);
+            }
+            Ok(())
+        }
+        Some(Command::Level { action: LevelAction::Verify { level } }) => {
+            let (level, _) = named_level(&level)?;
+            let max = (f64::from(level.goal.within()) * 60.0).ceil() as u64 + 120;
+            let result = Session::level(&level).play(&level.solution, max).ok_or("the run did not end")?;
+            println!("{}", serde_json::to_string(&result).map_err(|e| e.to_string())?);
+            Ok(())
+        }
+        Some(Command::Replay { replay }) => replay_command(&replay),
         Some(Command::Maze { maze, code, format }) => {
             let spec = match code {
                 Some(c) => code::decode(&c)?.maze,
@@ -54,6 +82,71 @@ pub(super) fn run(cli: Cli) -> Result<(), String> {
         }
         Some(Command::Trade { particles, out }) => trade_command(&particles, &out),
     }
+}
+
+/// The pack's level `n` (from 1) or a level file, with what a replay calls it.
+fn named_level(name: &str) -> Result<(Level, Option<LevelRef>), String> {
+    if let Ok(n) = name.trim().parse::<u32>() {
+        return Ok((LevelRef::Pack(n).level()?, Some(LevelRef::Pack(n))));
+    }
+    let meta = std::fs::metadata(name)
+        .map_err(|e| format!("cannot read {name}: {e} (a level is a number from 1 or a file)"))?;
+    if meta.len() > MAX_LEVEL_BYTES as u64 {
+        return Err(format!(
+            "{name}: the file is {} bytes, more than the {MAX_LEVEL_BYTES} a level may be",
+            meta.len()
+        ));
+    }
+    let text = std::fs::read_to_string(name).map_err(|e| format!("cannot read {name}: {e}"))?;
+    Ok((Level::from_ron(&text, name)?, None))
+}
+
+/// The level `--level` or `--daily` asks the demo for.
+fn level_of(d: &DemoArgs, _scene: &SceneArgs) -> Result<Option<(Level, Option<LevelRef>)>, String> {
+    if let Some(name) = &d.level {
+        return named_level(name).map(Some);
+    }
+    if d.daily {
+        let day = match &d.date {
+            Some(date) => daily::parse_date(date)?,
+            None => daily::today(),
+        };
+        return Ok(Some((daily::level(day)?, Some(LevelRef::Daily(daily::format_date(day))))));
+    }
+    Ok(None)
+}
+
+/// The pour scene through the default maze, behind a level until it loads.
+fn cli_default_scene() -> Result<Scene, String> {
+    catalog::load(POUR).map_err(|e| e.to_string())
+}
+
+/// Plays a replay and prints what it comes to; a result other than the one it claims is an
+/// error, as is a replay of a level that changed.
+fn replay_command(input: &str) -> Result<(), String> {
+    let text = if input.trim_start().starts_with("mfr") {
+        input.to_string()
+    } else {
+        let meta =
+            std::fs::metadata(input).map_err(|e| format!("cannot read {input}: {e} (a replay is a file or a code)"))?;
+        if meta.len() > MAX_REPLAY_BYTES as u64 {
+            return Err(format!(
+                "{input}: the file is {} bytes, more than the {MAX_REPLAY_BYTES} a replay may be",
+                meta.len()
+            ));
+        }
+        std::fs::read_to_string(input).map_err(|e| format!("cannot read {input}: {e}"))?
+    };
+    let replay = Replay::read(&text)?;
+    let result = replay.play()?;
+    println!("{}", serde_json::to_string(&result).map_err(|e| e.to_string())?);
+    if result != replay.result {
+        return Err(format!(
+            "the replay does not come to the result it claims (won {}, {:.3} s, {} stars, fingerprint {})",
+            replay.result.won, replay.result.seconds, replay.result.stars, replay.result.fingerprint
+        ));
+    }
+    Ok(())
 }
 
 /// The scene the flags describe: by name or path, at about `--particles` particles, with the

@@ -76,6 +76,15 @@ struct DemoArgs {
     /// The window's size in logical pixels, WIDTHxHEIGHT (each 320..=7680).
     #[arg(long, default_value = "1280x800", value_name = "WxH", value_parser = window_size)]
     window: UVec2,
+    /// Play a level: the pack's level N (from 1), or a level file.
+    #[arg(long, value_name = "N|FILE.ron", conflicts_with_all = ["daily", "scene", "code"])]
+    level: Option<String>,
+    /// Play the daily maze (today's, UTC, unless --date names another day).
+    #[arg(long, conflicts_with_all = ["scene", "code"])]
+    daily: bool,
+    /// The day of the daily maze, YYYY-MM-DD.
+    #[arg(long, value_name = "YYYY-MM-DD", requires = "daily")]
+    date: Option<String>,
 }
 
 #[derive(Subcommand, Debug)]
@@ -129,6 +138,17 @@ enum Command {
         #[arg(long)]
         single_thread: bool,
     },
+    /// Levels: check one by running its reference solution, or list the pack.
+    Level {
+        #[command(subcommand)]
+        action: LevelAction,
+    },
+    /// Play a replay (a file or a code) on its level and print what the run comes to, as JSON;
+    /// it must be the result the replay claims.
+    Replay {
+        /// The replay file, or a replay code (`mfr1-…`).
+        replay: String,
+    },
     /// Generate a maze (or read one from a share code) and print it with its statistics.
     #[command(allow_negative_numbers = true)]
     Maze {
@@ -142,6 +162,18 @@ enum Command {
         #[arg(long, value_enum, default_value_t = Format::Ascii)]
         format: Format,
     },
+}
+
+/// What `mazeflow level` does.
+#[derive(Subcommand, Debug)]
+enum LevelAction {
+    /// Run a level's reference solution and print what it comes to, as JSON.
+    Verify {
+        /// The pack's level N (from 1), or a level file.
+        level: String,
+    },
+    /// List the pack's levels.
+    List,
 }
 
 /// How `mazeflow maze` prints.

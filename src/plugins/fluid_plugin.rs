@@ -7,7 +7,7 @@
 //! stage, each lending the resources to the core's [`StageParts::run`]. The code the core driver
 //! and the benchmarks run.
 
-use super::SimulationSystems;
+use super::{EditSystems, SimulationSystems};
 use crate::sim::fluid::grid::SpatialHash;
 use crate::sim::fluid::particles::ParticleStore;
 use crate::sim::fluid::simd::Lanes;
@@ -137,8 +137,13 @@ impl Plugin for FluidPlugin {
                     SimulationSystems::Sync,
                     SimulationSystems::Sources,
                     SimulationSystems::Substeps,
+                    SimulationSystems::Judge,
                 )
                     .chain(),
+            )
+            .configure_sets(
+                self.schedule,
+                (EditSystems::World, EditSystems::Tools, EditSystems::Settings).chain().in_set(SimulationSystems::Edit),
             )
             .add_systems(self.schedule, sync.in_set(SimulationSystems::Sync))
             .add_systems(self.schedule, run_substeps.in_set(SimulationSystems::Substeps));

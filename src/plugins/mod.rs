@@ -8,13 +8,16 @@
 //! | [`ScenePlugin`] | loads a scene into the world and runs its emitters and sinks |
 //! | [`SandboxPlugin`] | the world a player edits: walls toggled, drawn and erased, the source and drain moved, the maze regenerated, undo and redo |
 //! | [`ToolPlugin`] | applies pointer tools to the water, counting what they add and remove |
+//! | [`LevelPlugin`] | a level's rules: inputs it refuses, the log a replay is made of, the judgement after each step |
 
 pub mod fluid_plugin;
+pub mod level_plugin;
 pub mod sandbox_plugin;
 pub mod scene_plugin;
 pub mod tool_plugin;
 
 pub use fluid_plugin::{FluidPlugin, FluidSubstep, FluidSystems};
+pub use level_plugin::LevelPlugin;
 pub use sandbox_plugin::SandboxPlugin;
 pub use scene_plugin::ScenePlugin;
 pub use tool_plugin::ToolPlugin;
@@ -50,11 +53,12 @@ macro_rules! scheduled_plugin {
 pub(crate) use scheduled_plugin;
 
 /// What one fixed step of the simulation runs, chained in the plugins' schedule:
-/// 1. `Edit`: the player's inputs take effect (pointer tools, a regenerated maze's walls);
+/// 1. `Edit`: the player's inputs take effect, in [`EditSystems`]' order;
 /// 2. `Sync`: the solver takes the config and the collider the walls (a particle a new wall
 ///    covers is moved out);
 /// 3. `Sources`: sinks drain, then emitters pour;
-/// 4. `Substeps`: the [`FluidSubstep`] schedule, as many times as the stable bound asks.
+/// 4. `Substeps`: the [`FluidSubstep`] schedule, as many times as the stable bound asks;
+/// 5. `Judge`: a level's rules, after the step.
 #[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum SimulationSystems {
     /// 1. Player inputs and scene edits.
@@ -65,6 +69,20 @@ pub enum SimulationSystems {
     Sources,
     /// 4. The substep loop.
     Substeps,
+    /// 5. The level's judgement.
+    Judge,
+}
+
+/// The order inputs take effect in within [`SimulationSystems::Edit`], which a replay keeps:
+/// changes to the world, then tools on the water, then changed settings.
+#[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum EditSystems {
+    /// The sandbox's inputs.
+    World,
+    /// Pointer tools.
+    Tools,
+    /// Settings the panel changed, logged for a replay.
+    Settings,
 }
 
 scheduled_plugin!(
@@ -86,5 +104,6 @@ impl PluginGroup for MazeflowPlugins {
             .add(ScenePlugin::new(self.schedule))
             .add(SandboxPlugin::new(self.schedule))
             .add(ToolPlugin::new(self.schedule))
+            .add(LevelPlugin::new(self.schedule))
     }
 }

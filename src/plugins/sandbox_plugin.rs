@@ -8,10 +8,13 @@
 //! and moves out any particle a new wall covers), one that touched the domain or the sources
 //! moves them; the water is never rewound and no particle is lost.
 
-use super::SimulationSystems;
+use super::EditSystems;
 use super::fluid_plugin::{FluidDomain, Wall};
+use super::level_plugin::{admit, record};
 use super::scene_plugin::SceneSources;
+use super::tool_plugin::ToolSystems;
 use crate::sim::maze::MazeSettings;
+use crate::sim::play::level::PlayInput;
 use crate::sim::play::sandbox::{Change, Input, Sandbox, Touched};
 use crate::sim::scene::Scene;
 use bevy::prelude::*;
@@ -64,8 +67,8 @@ impl Plugin for SandboxPlugin {
         app.init_resource::<MazeConfig>()
             .add_message::<RegenerateMaze>()
             .add_message::<WorldInput>()
-            .add_systems(self.schedule, apply_inputs.in_set(SimulationSystems::Edit))
-            .add_systems(PostUpdate, apply_inputs.in_set(SandboxSystems).run_if(paused));
+            .add_systems(self.schedule, apply_inputs.in_set(EditSystems::World))
+            .add_systems(PostUpdate, apply_inputs.in_set(SandboxSystems).run_if(paused).before(ToolSystems));
     }
 }
 
@@ -87,9 +90,13 @@ fn apply_inputs(world: &mut World) {
         return;
     }
     for input in inputs {
-        let result = world.resource_mut::<SandboxState>().sandbox.input(input);
+        let play = PlayInput::World(input);
+        let result = admit(world, &play).and_then(|()| world.resource_mut::<SandboxState>().sandbox.input(input));
         match result {
-            Ok(touched) => lay_out(world, touched),
+            Ok(touched) => {
+                record(world, play);
+                lay_out(world, touched);
+            }
             Err(why) => world.resource_mut::<SandboxState>().message = Some(why),
         }
     }

@@ -6,9 +6,11 @@
 //! fixed step runs, so [`ToolSystems`] applies them at once, as a hand on still water would: either
 //! way each is applied once, before the next fixed step.
 
-use super::SimulationSystems;
+use super::EditSystems;
 use super::fluid_plugin::{FluidSolver, Particles, WallCollider};
+use super::level_plugin::{admit, record};
 use super::scene_plugin::SceneSources;
+use crate::sim::play::level::PlayInput;
 use crate::sim::tools::{Tool, Toolbox};
 use bevy::prelude::*;
 
@@ -34,7 +36,7 @@ impl Plugin for ToolPlugin {
     fn build(&self, app: &mut App) {
         app.init_resource::<Tools>()
             .add_message::<UseTool>()
-            .add_systems(self.schedule, apply_tools.in_set(SimulationSystems::Edit))
+            .add_systems(self.schedule, apply_tools.in_set(EditSystems::Tools))
             .add_systems(PostUpdate, apply_tools.in_set(ToolSystems).run_if(paused));
     }
 }
@@ -44,17 +46,23 @@ fn paused(time: Res<Time<Virtual>>) -> bool {
     time.is_paused()
 }
 
-/// Applies every tool use written so far, each once (they are drained).
-fn apply_tools(
-    mut uses: ResMut<Messages<UseTool>>,
-    mut tools: ResMut<Tools>,
-    mut particles: ResMut<Particles>,
-    mut sources: ResMut<SceneSources>,
-    walls: Res<WallCollider>,
-    solver: Res<FluidSolver>,
-) {
-    let spacing = solver.physics().spacing;
-    for UseTool(tool) in uses.drain() {
-        tools.apply(tool, &mut particles.0, &mut sources.0, &walls.0, spacing);
+/// Applies every tool use written so far, each once (they are drained), that a level allows.
+fn apply_tools(world: &mut World) {
+    let uses: Vec<Tool> = world.resource_mut::<Messages<UseTool>>().drain().map(|u| u.0).collect();
+    for tool in uses {
+        let play = PlayInput::Tool(tool);
+        if admit(world, &play).is_err() {
+            continue;
+        }
+        record(world, play);
+        world.resource_scope(|world, mut tools: Mut<Tools>| {
+            let spacing = world.resource::<FluidSolver>().physics().spacing;
+            world.resource_scope(|world, mut particles: Mut<Particles>| {
+                world.resource_scope(|world, mut sources: Mut<SceneSources>| {
+                    let walls = &world.resource::<WallCollider>().0;
+                    tools.apply(tool, &mut particles.0, &mut sources.0, walls, spacing);
+                });
+            });
+        });
     }
 }

@@ -18,8 +18,9 @@ const PUSH_BLEND: f32 = 0.5;
 /// How fast a pull draws water to the pointer (m/s), and how strongly (1).
 const PULL: (f32, f32) = (2.0, 0.3);
 
-/// One use of a pointer tool, as the demo's input produces it (and a script or test can).
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// One use of a pointer tool, as the demo's input produces it (and a script, a test or a replay
+/// can).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Tool {
     /// Drag the water within `radius` (m) of `at` along at `velocity` (m/s).
     Push {
@@ -99,7 +100,7 @@ impl Toolbox {
                     return 0;
                 }
                 self.pour.emitter = pour_emitter(at, radius, rate.max(0.0));
-                let n = self.pour.emit(seconds, spacing, store, walls);
+                let n = self.pour.emit_within(seconds, spacing, store, walls, 0, sources.water_left());
                 sources.emitted += n as u64;
                 n
             }

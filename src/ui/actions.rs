@@ -3,12 +3,19 @@
 
 use super::PanelState;
 use super::tools::{ActiveTool, ToolKind};
+use super::world_panel::Notice;
 use crate::plugins::fluid_plugin::Particles;
+use crate::plugins::level_plugin::{LevelState, load_level};
 use crate::plugins::sandbox_plugin::{MazeConfig, RegenerateMaze, WorldInput};
 use crate::plugins::scene_plugin::SceneSources;
 use crate::plugins::scene_plugin::load_scene;
+use crate::sim::catalog::POUR_PARTICLES;
+use crate::sim::play::level::Level;
+use crate::sim::play::replay::LevelRef;
 use crate::sim::play::sandbox::{Change, Input};
+use crate::sim::play::{daily, pack};
 use crate::sim::scene::Scene;
+use crate::sim::scene::pour::{self, PourMaze};
 use crate::view::{ViewMode, ViewZoom};
 use bevy::app::FixedMain;
 use bevy::prelude::*;
@@ -22,7 +29,7 @@ pub const KEYS: [(&str, &str); 12] = [
     ("Space", "pause / resume"),
     ("S", "single step (while paused)"),
     ("C", "remove all the water"),
-    ("R", "regenerate the maze"),
+    ("R", "regenerate the maze (in a level: start again)"),
     ("N", "new seed and regenerate"),
     ("V", "next view: water, speed, density, pressure"),
     ("H", "hide / show this panel"),
@@ -46,6 +53,8 @@ pub enum DemoAction {
     ResetWater,
     /// Rebuild the maze from the current settings.
     Regenerate,
+    /// Build a level's maze again with the down bias the panel set.
+    Rebias,
     /// Pick a fresh seed, then rebuild the maze.
     NewSeed,
     /// Show or hide the panel.
@@ -62,6 +71,14 @@ pub enum DemoAction {
     PickTool(ToolKind),
     /// Back to the view that fits the whole maze.
     FitView,
+    /// Play the pack's level of this index (from 0).
+    OpenLevel(usize),
+    /// Play today's daily maze.
+    Daily,
+    /// Play the level again from its start.
+    Restart,
+    /// Leave the level for the sandbox.
+    Sandbox,
 }
 
 /// The keys' actions, unless an egui text field has the keyboard.
@@ -102,10 +119,36 @@ pub(super) fn keys(keys: Res<ButtonInput<KeyCode>>, egui: Res<EguiWantsInput>, m
     }
 }
 
+/// Plays `level` from its start, the toolbar on the first tool it allows.
+pub fn open_level(world: &mut World, level: &Level, level_ref: Option<LevelRef>) {
+    load_level(world, level, level_ref);
+    if let Some(spec) = &level.scene.maze {
+        world.resource_mut::<MazeConfig>().0 = spec.settings;
+    }
+    let allowed = level.limits.tools.as_deref();
+    let tool = world.resource::<ActiveTool>().0;
+    if !tool.allowed(allowed) {
+        let first = ToolKind::ALL.into_iter().find(|t| t.allowed(allowed)).unwrap_or_default();
+        world.resource_mut::<ActiveTool>().0 = first;
+    }
+    world.resource_mut::<ViewZoom>().reset();
+    // A level waits for the player: edits made before the water starts count as well.
+    world.resource_mut::<Time<Virtual>>().pause();
+}
+
+/// Plays the level being played again from its start.
+fn restart(world: &mut World) {
+    if let Some(state) = world.get_resource::<LevelState>() {
+        let (level, level_ref) = (state.run.level.clone(), state.level_ref.clone());
+        open_level(world, &level, level_ref);
+    }
+}
+
 /// Opens the scenes the panel asked for (the last one wins), the maze settings following.
 pub fn open_scenes(world: &mut World) {
     let opened = world.resource_mut::<Messages<OpenScene>>().drain().last();
     if let Some(OpenScene(scene)) = opened {
+        world.remove_resource::<LevelState>();
         load_scene(world, &scene);
         if let Some(spec) = &scene.maze {
             world.resource_mut::<MazeConfig>().0 = spec.settings;
@@ -128,8 +171,30 @@ pub fn apply_actions(world: &mut World) {
                 }
             }
             DemoAction::ResetWater => reset_water(world),
-            DemoAction::Regenerate => {
+            // In a level the maze stays: R plays it again.
+            DemoAction::Regenerate if world.contains_resource::<LevelState>() => restart(world),
+            DemoAction::Regenerate | DemoAction::Rebias => {
                 world.write_message(RegenerateMaze);
+            }
+            DemoAction::OpenLevel(k) => match pack::pack().get(k) {
+                Some(level) => open_level(world, level, Some(LevelRef::Pack(k as u32 + 1))),
+                None => world.resource_mut::<Notice>().0 = Some(format!("the pack has no level {}", k + 1)),
+            },
+            DemoAction::Daily => {
+                let today = daily::today();
+                match daily::level(today) {
+                    Ok(level) => open_level(world, &level, Some(LevelRef::Daily(daily::format_date(today)))),
+                    Err(why) => world.resource_mut::<Notice>().0 = Some(why),
+                }
+            }
+            DemoAction::Restart => restart(world),
+            DemoAction::Sandbox => {
+                world.remove_resource::<LevelState>();
+                let settings = world.resource::<MazeConfig>().0;
+                load_scene(world, &pour::build(&PourMaze::new(settings, POUR_PARTICLES)));
+            }
+            DemoAction::NewSeed if world.contains_resource::<LevelState>() => {
+                world.resource_mut::<Notice>().0 = Some("a level keeps its maze: R plays it again".into());
             }
             DemoAction::NewSeed => {
                 // When the key was pressed, to the nanosecond: as good as random for a seed.
@@ -156,7 +221,15 @@ pub fn apply_actions(world: &mut World) {
             DemoAction::Revert => {
                 world.write_message(WorldInput(Input::Change(Change::Revert)));
             }
-            DemoAction::PickTool(tool) => world.resource_mut::<ActiveTool>().0 = tool,
+            DemoAction::PickTool(tool) => {
+                let allowed = world.get_resource::<LevelState>().and_then(|l| l.run.level.limits.tools.clone());
+                if tool.allowed(allowed.as_deref()) {
+                    world.resource_mut::<ActiveTool>().0 = tool;
+                } else {
+                    world.resource_mut::<Notice>().0 =
+                        Some(format!("this level does not allow the {} tool", tool.name()));
+                }
+            }
             DemoAction::FitView => world.resource_mut::<ViewZoom>().reset(),
         }
     }

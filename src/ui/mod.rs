@@ -5,6 +5,7 @@
 //! not at all while the pointer is over the panel.
 
 pub mod actions;
+pub mod level_panel;
 pub mod panel;
 pub mod pointer;
 pub mod storage;
@@ -65,10 +66,12 @@ impl Plugin for UiPlugin {
             .init_resource::<pointer::Brush>()
             .init_resource::<tools::ActiveTool>()
             .init_resource::<world_panel::Notice>()
+            .insert_resource(level_panel::PlayerProgress { progress: storage::progress(), message: None })
             .add_message::<DemoAction>()
             .add_message::<OpenScene>()
             .add_systems(Update, (actions::keys, actions::pan_keys, meter))
-            .add_systems(EguiPrimaryContextPass, (panel::panel, tool_label))
+            .add_systems(EguiPrimaryContextPass, (panel::panel, tool_label, level_panel::level_screens))
+            .add_systems(Update, (level_panel::keep_progress, level_panel::draw_regions))
             .add_systems(
                 PostUpdate,
                 (

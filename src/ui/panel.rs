@@ -3,11 +3,13 @@
 //! clamps a value to its widget's range, so a narrower range would rewrite what a scene set.
 
 use super::actions::{DemoAction, KEYS, OpenScene};
+use super::level_panel::{self, PlayerProgress};
 use super::pointer::POINTER;
 use super::tools::ActiveTool;
 use super::world_panel::{self, Notice, WorldFields};
 use super::{FrameMeter, PANEL_WIDTH, PanelState};
 use crate::plugins::fluid_plugin::{FluidConfig, FluidCounters};
+use crate::plugins::level_plugin::LevelState;
 use crate::plugins::sandbox_plugin::{MazeConfig, SandboxState};
 use crate::plugins::scene_plugin::SceneSources;
 use crate::sim::maze::{MazeAlgorithm, MazeSettings};
@@ -27,6 +29,8 @@ pub(super) struct PanelParams<'w> {
     maze: ResMut<'w, MazeConfig>,
     sandbox: Option<Res<'w, SandboxState>>,
     tool: ResMut<'w, ActiveTool>,
+    level: Option<Res<'w, LevelState>>,
+    progress: Res<'w, PlayerProgress>,
     notice: ResMut<'w, Notice>,
     open: MessageWriter<'w, OpenScene>,
     fluid: ResMut<'w, FluidConfig>,
@@ -115,12 +119,24 @@ pub(super) fn panel(
         egui::Panel::left("controls").exact_size(PANEL_WIDTH).resizable(false).frame(frame).show(&mut root, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| {
                 ui.heading("mazeflow");
-                world_panel::tools_section(ui, &mut tool, p.sandbox.as_deref(), &mut actions);
+                let level = p.level.as_deref();
+                level_panel::levels_section(ui, &p.progress.progress, level, &mut actions);
+                let allowed = level.and_then(|l| l.run.level.limits.tools.as_deref());
+                world_panel::tools_section(ui, &mut tool, allowed, level.is_some(), p.sandbox.as_deref(), &mut actions);
                 stats_section(ui, &p.meter, &p.counters, &p.sources, &p.time);
                 controls_section(ui, p.time.is_paused(), &mut actions);
-                maze_section(ui, &mut maze, p.sandbox.as_deref(), &mut actions);
+                match level {
+                    None => maze_section(ui, &mut maze, p.sandbox.as_deref(), &mut actions),
+                    Some(l) => level_panel::level_maze_section(ui, &mut maze, &l.run.level, &mut actions),
+                }
                 world_panel::world_section(ui, p.sandbox.as_deref(), &p.fluid, &mut fields, &mut notice, &mut open);
-                fluid_section(ui, &mut fluid, &mut emitters);
+                // A level fixes its water: the emitter's sliders are the sandbox's. A level that
+                // names a preset fixes the physics too.
+                if level.is_some_and(|l| l.run.level.limits.preset.is_some()) {
+                    ui.label("This level fixes the physics (its preset).");
+                } else {
+                    fluid_section(ui, &mut fluid, &mut emitters, p.level.is_none());
+                }
                 view_section(ui, &mut mode, &mut look);
                 help_section(ui);
             });
@@ -248,7 +264,7 @@ fn maze_section(
     });
 }
 
-fn fluid_section(ui: &mut egui::Ui, fluid: &mut Physics, emitters: &mut [EmitterState]) {
+fn fluid_section(ui: &mut egui::Ui, fluid: &mut Physics, emitters: &mut [EmitterState], sources: bool) {
     let b = Physics::BOUNDS;
     egui::CollapsingHeader::new("Fluid").default_open(true).show(ui, |ui| {
         ui.horizontal(|ui| {
@@ -271,14 +287,14 @@ fn fluid_section(ui: &mut egui::Ui, fluid: &mut Physics, emitters: &mut [Emitter
                 }
             }
         });
-        if let Some(cap) = emitters.first().and_then(|e| e.emitter.max_live) {
+        if let Some(cap) = emitters.first().and_then(|e| e.emitter.max_live).filter(|_| sources) {
             let mut live = cap;
             ui.add(egui::Slider::new(&mut live, PARTICLE_COUNT).logarithmic(true).text("particles (max)"));
             if live != cap {
                 emitters.iter_mut().for_each(|e| e.emitter.max_live = Some(live));
             }
         }
-        if let Some(first) = emitters.first() {
+        if let Some(first) = emitters.first().filter(|_| sources) {
             let mut rate = first.emitter.rate;
             ui.add(egui::Slider::new(&mut rate, EMITTER_RATE).logarithmic(true).text("emitter (particles/s)"));
             if rate != first.emitter.rate {

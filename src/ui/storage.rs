@@ -23,6 +23,16 @@ pub fn clean_name(name: &str) -> Option<String> {
     (!clean.is_empty()).then_some(clean)
 }
 
+/// The player's progress (the stars earned), as saved.
+pub fn progress() -> crate::sim::play::pack::Progress {
+    crate::sim::play::pack::Progress::read(&load_progress().unwrap_or_default())
+}
+
+/// Saves the player's progress; why not, if it could not be.
+pub fn save_progress(progress: &crate::sim::play::pack::Progress) -> Result<(), String> {
+    store_progress(&progress.to_ron())
+}
+
 #[cfg(not(target_arch = "wasm32"))]
 mod store {
     use super::Saved;
@@ -68,6 +78,34 @@ mod store {
     /// The text of the saved scene at `key`.
     pub fn load(key: &str) -> Result<String, String> {
         std::fs::read_to_string(key).map_err(|e| format!("cannot read {key}: {e}"))
+    }
+
+    /// The progress file.
+    fn progress_path() -> Option<PathBuf> {
+        dirs::data_dir().map(|d| d.join("mazeflow").join("progress.ron"))
+    }
+
+    /// The progress file's text, if there is one.
+    pub fn load_progress() -> Option<String> {
+        std::fs::read_to_string(progress_path()?).ok()
+    }
+
+    /// Writes the progress file.
+    pub fn store_progress(text: &str) -> Result<(), String> {
+        let path = progress_path().ok_or("this machine has no data directory")?;
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir).map_err(|e| format!("cannot make {}: {e}", dir.display()))?;
+        }
+        std::fs::write(&path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
+    }
+
+    /// Writes a replay into the replays folder; says where it went.
+    pub fn save_replay(name: &str, text: &str) -> Result<String, String> {
+        let dir = dirs::data_dir().ok_or("this machine has no data directory")?.join("mazeflow").join("replays");
+        std::fs::create_dir_all(&dir).map_err(|e| format!("cannot make {}: {e}", dir.display()))?;
+        let path = dir.join(format!("{name}.ron"));
+        std::fs::write(&path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        Ok(path.display().to_string())
     }
 }
 
@@ -128,6 +166,22 @@ mod store {
         a.click();
         let _ = web_sys::Url::revoke_object_url(&url);
         Ok(())
+    }
+
+    /// The progress kept in local storage, if any.
+    pub fn load_progress() -> Option<String> {
+        storage()?.get_item("mazeflow.progress").ok().flatten()
+    }
+
+    /// Keeps the progress in local storage.
+    pub fn store_progress(text: &str) -> Result<(), String> {
+        let s = storage().ok_or("this browser keeps no local storage for the page")?;
+        s.set_item("mazeflow.progress", text).map_err(|_| "the browser's local storage is full".to_string())
+    }
+
+    /// Offers a replay as a download; says so.
+    pub fn save_replay(name: &str, text: &str) -> Result<String, String> {
+        download(name, text).map(|()| format!("downloaded {name}.ron"))
     }
 
     /// A one-string JavaScript array, the blob's parts.

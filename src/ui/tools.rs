@@ -1,6 +1,7 @@
 //! The toolbar's tools: what the left button (or one finger) does, picked with keys 1–9 or the
 //! panel's buttons.
 
+use crate::sim::play::level::LevelTool;
 use bevy::prelude::*;
 
 /// A tool of the toolbar.
@@ -91,6 +92,29 @@ impl ToolKind {
             Self::MoveSource => "Drag to move the source, where the water comes in.",
             Self::MoveDrain => "Drag to move the drain, where the water leaves.",
             Self::Pan => "Drag to move the view (zoom with ctrl + wheel or a pinch).",
+        }
+    }
+
+    /// The level tool it is, which a level may forbid (`None`: panning, always allowed).
+    pub fn level_tool(self) -> Option<LevelTool> {
+        Some(match self {
+            Self::Stir => LevelTool::Stir,
+            Self::Pour => LevelTool::Pour,
+            Self::EraseWater => LevelTool::EraseWater,
+            Self::ToggleWall => LevelTool::Toggle,
+            Self::DrawWall => LevelTool::Draw,
+            Self::EraseWalls => LevelTool::EraseWalls,
+            Self::MoveSource => LevelTool::MoveSource,
+            Self::MoveDrain => LevelTool::MoveDrain,
+            Self::Pan => return None,
+        })
+    }
+
+    /// Whether `allowed` (a level's tools; `None`: all) lets it be used.
+    pub fn allowed(self, allowed: Option<&[LevelTool]>) -> bool {
+        match (self.level_tool(), allowed) {
+            (Some(t), Some(list)) => list.contains(&t),
+            _ => true,
         }
     }
 

@@ -8,6 +8,7 @@ use super::tools::{ActiveTool, ToolKind};
 use crate::plugins::fluid_plugin::FluidConfig;
 use crate::plugins::sandbox_plugin::SandboxState;
 use crate::sim::play::code;
+use crate::sim::play::level::LevelTool;
 use crate::sim::scene::Scene;
 use bevy::prelude::*;
 use bevy_egui::egui;
@@ -58,13 +59,16 @@ fn physics_key(config: &FluidConfig) -> u64 {
 pub(super) fn tools_section(
     ui: &mut egui::Ui,
     tool: &mut ActiveTool,
+    allowed: Option<&[LevelTool]>,
+    in_level: bool,
     state: Option<&SandboxState>,
     actions: &mut Vec<DemoAction>,
 ) {
     ui.horizontal_wrapped(|ui| {
         for t in ToolKind::ALL {
             let label = format!("{} {}", t.index() + 1, t.name());
-            if ui.selectable_label(tool.0 == t, label).on_hover_text(t.tip()).clicked() {
+            let button = ui.add_enabled(t.allowed(allowed), egui::Button::selectable(tool.0 == t, label));
+            if button.on_hover_text(t.tip()).on_disabled_hover_text("This level does not allow it.").clicked() {
                 tool.0 = t;
             }
         }
@@ -82,9 +86,15 @@ pub(super) fn tools_section(
         {
             actions.push(DemoAction::Redo);
         }
-        let tip = format!("Every edit and move undone, as one step (undo brings them back). {rewind}");
-        if ui.button("Back to generated").on_hover_text(tip).clicked() {
-            actions.push(DemoAction::Revert);
+        if in_level {
+            if ui.button("Restart (R)").on_hover_text("The level again from its start").clicked() {
+                actions.push(DemoAction::Restart);
+            }
+        } else {
+            let tip = format!("Every edit and move undone, as one step (undo brings them back). {rewind}");
+            if ui.button("Back to generated").on_hover_text(tip).clicked() {
+                actions.push(DemoAction::Revert);
+            }
         }
     });
     if let Some(why) = state.and_then(|s| s.message.as_ref()) {

@@ -232,7 +232,7 @@ pub fn decode(code: &str) -> Result<Shared, String> {
 }
 
 /// CRC-16/CCITT-FALSE (polynomial 0x1021, initial 0xffff).
-fn crc16(bytes: &[u8]) -> u16 {
+pub(crate) fn crc16(bytes: &[u8]) -> u16 {
     let mut crc = 0xffffu16;
     for &b in bytes {
         crc ^= u16::from(b) << 8;
@@ -246,7 +246,7 @@ fn crc16(bytes: &[u8]) -> u16 {
 const ALPHABET: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789-_";
 
 /// Base64url without padding.
-fn base64url(bytes: &[u8]) -> String {
+pub(crate) fn base64url(bytes: &[u8]) -> String {
     let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
     for chunk in bytes.chunks(3) {
         let v = chunk.iter().enumerate().fold(0u32, |v, (k, &b)| v | u32::from(b) << (16 - 8 * k));
@@ -259,7 +259,7 @@ fn base64url(bytes: &[u8]) -> String {
 
 /// The bytes of base64url text without padding; `None` for a character outside the alphabet or a
 /// length no encoding makes.
-fn unbase64url(text: &str) -> Option<Vec<u8>> {
+pub(crate) fn unbase64url(text: &str) -> Option<Vec<u8>> {
     if text.len() % 4 == 1 {
         return None;
     }

@@ -140,22 +140,28 @@ impl Scene {
                 text.len()
             )));
         }
-        let mut scene: Scene = ron::from_str(text)
+        let scene: Scene = ron::from_str(text)
             .map_err(|e| SceneError(format!("{origin}:{}:{}: {}", e.span.start.line, e.span.start.col, e.code)))?;
-        if scene.version == 0 || scene.version > SCENE_VERSION {
-            return Err(named(format!(
+        scene.finish().map_err(|e| named(e.0))
+    }
+
+    /// A scene as a file (or a level holding one) gave it, made whole: its version checked, its
+    /// maze laid out, its preset applied, every value checked.
+    pub fn finish(mut self) -> Result<Self, SceneError> {
+        if self.version == 0 || self.version > SCENE_VERSION {
+            return err(format!(
                 "version {} is not a scene version this mazeflow reads (1..={SCENE_VERSION}); a newer mazeflow wrote it",
-                scene.version
-            )));
+                self.version
+            ));
         }
-        if let Some(spec) = scene.maze.take() {
-            scene = scene.with_maze(spec).map_err(named)?;
+        if let Some(spec) = self.maze.take() {
+            self = self.with_maze(spec)?;
         }
-        if let Some(preset) = scene.preset {
-            preset.apply(&mut scene.physics);
+        if let Some(preset) = self.preset {
+            preset.apply(&mut self.physics);
         }
-        scene.validate().map_err(|e| named(e.0))?;
-        Ok(scene)
+        self.validate()?;
+        Ok(self)
     }
 
     /// This file's settings over the pour scene `spec` lays out: its name, fluid blocks,

@@ -73,7 +73,8 @@ impl PourMaze {
 
     /// Checks every value; the message names the first bad one as `maze.field`.
     pub fn validate(&self) -> Result<(), String> {
-        self.settings.validate().map_err(|e| format!("maze.{e}"))?;
+        // The settings name their fields as the maze flags do; in a file they sit in `settings`.
+        self.settings.validate().map_err(|e| e.replacen("maze.", "maze.settings.", 1))?;
         if !super::PARTICLE_COUNT.contains(&self.particles) {
             return Err(format!("maze.particles must be within 1..={}, got {}", super::MAX_PARTICLES, self.particles));
         }

@@ -39,18 +39,19 @@ impl EmitterState {
     /// [`CLEARANCE`] spacings (placing one on another would detonate); returns how many were
     /// added. What cannot be placed now stays owed.
     pub fn emit(&mut self, dt: f32, spacing: f32, store: &mut ParticleStore, walls: &WallSet) -> usize {
-        self.emit_beyond(dt, spacing, store, walls, 0)
+        self.emit_within(dt, spacing, store, walls, 0, u64::MAX)
     }
 
     /// [`Self::emit`] with the cap raised by `beyond` particles (the water resting in pockets,
-    /// which the cap does not count).
-    fn emit_beyond(
+    /// which the cap does not count), adding at most `left` (what a water budget leaves).
+    pub fn emit_within(
         &mut self,
         dt: f32,
         spacing: f32,
         store: &mut ParticleStore,
         walls: &WallSet,
         beyond: usize,
+        left: u64,
     ) -> usize {
         self.owed += self.emitter.rate * dt.max(0.0);
         let mut due = self.owed.floor();
@@ -58,6 +59,7 @@ impl EmitterState {
         if let Some(cap) = self.emitter.max_live {
             due = due.min(cap.saturating_add(beyond).saturating_sub(store.len()) as f32);
         }
+        due = due.min(left.min(1 << 30) as f32);
         let area = self.emitter.area;
         let nx = ((area.size().x / spacing).floor() as usize).max(1);
         let ny = ((area.size().y / spacing).floor() as usize).max(1);
@@ -124,6 +126,9 @@ pub struct Sources {
     pockets: Option<Pockets>,
     /// The maze the scene lays out, if it is one.
     maze: Option<PourMaze>,
+    /// The most particles the emitters and the pour tool may add in all (a level's water
+    /// budget; `None`: no budget).
+    pub budget: Option<u64>,
     /// Simulated time of the first drain (s).
     pub first_drain: Option<f64>,
     /// Particles drained per second, averaged over about the last second (1/s).
@@ -171,7 +176,8 @@ impl Sources {
                     }
                 }
             }
-            self.emitted += self.emitters[k].emit_beyond(dt, spacing, store, walls, beyond) as u64;
+            let left = self.water_left();
+            self.emitted += self.emitters[k].emit_within(dt, spacing, store, walls, beyond, left) as u64;
         }
     }
 
@@ -228,6 +234,11 @@ impl Sources {
     pub fn reset_counts(&mut self) {
         (self.emitted, self.drained, self.erased, self.recycled) = (0, 0, 0, 0);
         (self.first_drain, self.flow_rate) = (None, 0.0);
+    }
+
+    /// Particles the budget still allows (`u64::MAX` with none).
+    pub fn water_left(&self) -> u64 {
+        self.budget.map_or(u64::MAX, |b| b.saturating_sub(self.emitted))
     }
 
     /// Particles that left: drained, erased or recycled.
