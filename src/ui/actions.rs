@@ -86,8 +86,8 @@ pub(super) fn keys(keys: Res<ButtonInput<KeyCode>>, egui: Res<EguiWantsInput>, m
     if egui.wants_any_keyboard_input() {
         return;
     }
-    let ctrl = keys.any_pressed([KeyCode::ControlLeft, KeyCode::ControlRight, KeyCode::SuperLeft, KeyCode::SuperRight]);
-    let shift = keys.any_pressed([KeyCode::ShiftLeft, KeyCode::ShiftRight]);
+    let ctrl = held(&keys, [KeyCode::ControlLeft, KeyCode::ControlRight, KeyCode::SuperLeft, KeyCode::SuperRight]);
+    let shift = held(&keys, [KeyCode::ShiftLeft, KeyCode::ShiftRight]);
     if ctrl {
         if keys.just_pressed(KeyCode::KeyZ) {
             actions.write(if shift { DemoAction::Redo } else { DemoAction::Undo });
@@ -117,6 +117,12 @@ pub(super) fn keys(keys: Res<ButtonInput<KeyCode>>, egui: Res<EguiWantsInput>, m
             actions.write(action);
         }
     }
+}
+
+/// Whether a modifier was down during this frame: held, or released since the last frame, so a
+/// quick Ctrl+Z whose four key events all land in one slow frame still counts as a chord.
+fn held<const N: usize>(keys: &ButtonInput<KeyCode>, codes: [KeyCode; N]) -> bool {
+    keys.any_pressed(codes) || keys.any_just_released(codes)
 }
 
 /// Plays `level` from its start, the toolbar on the first tool it allows.
@@ -276,4 +282,34 @@ pub fn step_once(world: &mut World) {
 pub fn reset_water(world: &mut World) {
     world.resource_mut::<Particles>().remove_where(|_| true);
     world.resource_mut::<SceneSources>().reset_counts();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The actions `keys` sends after one frame in which `press` went down and `release` came up.
+    fn one_frame(press: &[KeyCode], release: &[KeyCode]) -> Vec<DemoAction> {
+        let mut app = App::new();
+        app.init_resource::<ButtonInput<KeyCode>>().init_resource::<EguiWantsInput>();
+        app.add_message::<DemoAction>().add_systems(Update, keys);
+        let mut input = app.world_mut().resource_mut::<ButtonInput<KeyCode>>();
+        press.iter().for_each(|&k| input.press(k));
+        release.iter().for_each(|&k| input.release(k));
+        app.update();
+        let messages = app.world().resource::<Messages<DemoAction>>();
+        messages.get_cursor().read(messages).copied().collect()
+    }
+
+    #[test]
+    fn a_chord_whose_keys_all_land_in_one_frame_still_counts() {
+        use KeyCode::{ControlLeft, KeyZ, ShiftLeft};
+        assert_eq!(one_frame(&[ControlLeft, KeyZ], &[]), [DemoAction::Undo]);
+        // A fast Ctrl+Z: both keys down and up again before the frame ran.
+        assert_eq!(one_frame(&[ControlLeft, KeyZ], &[KeyZ, ControlLeft]), [DemoAction::Undo]);
+        assert_eq!(one_frame(&[ControlLeft, ShiftLeft, KeyZ], &[KeyZ, ShiftLeft, ControlLeft]), [DemoAction::Redo]);
+        // Z alone picks nothing; 4 alone picks the toggle tool.
+        assert_eq!(one_frame(&[KeyZ], &[]), []);
+        assert_eq!(one_frame(&[KeyCode::Digit4], &[]), [DemoAction::PickTool(ToolKind::ToggleWall)]);
+    }
 }
