@@ -116,10 +116,12 @@ impl Maze {
     pub fn as_built(&self, layout: &MazeLayout, walls: &[Aabb], gap: f32) -> Maze {
         let mut built = self.clone();
         let buckets = Buckets::new(self, layout, walls);
+        // One buffer for every edge's intervals: this runs after every edit, within the frame.
+        let mut covered: Vec<(f32, f32)> = Vec::new();
         for k in 0..self.edge_count() {
             let Some(e) = self.edge_at(k) else { continue };
             let (line, along) = layout.edge_line(e);
-            let mut covered: Vec<(f32, f32)> = Vec::new();
+            covered.clear();
             for w in buckets.near(e).map(|i| &walls[i]) {
                 let (lo, hi, across) = if along == 0 {
                     (w.min.x, w.max.x, (w.min.y, w.max.y))
