@@ -114,15 +114,27 @@ impl Maze {
     /// the walls leave a gap of at least `gap` metres along it, where water can pass. What the
     /// statistics of an edited maze are taken on.
     pub fn as_built(&self, layout: &MazeLayout, walls: &[Aabb], gap: f32) -> Maze {
-        let mut built = self.clone();
         let buckets = Buckets::new(self, layout, walls);
+        self.built_from(layout, walls, gap, |e| buckets.near(e))
+    }
+
+    /// `as_built`, testing each edge against the walls `near` names for it (any that may touch
+    /// its line; more, or repeated, change nothing but the time).
+    fn built_from<I: Iterator<Item = usize>>(
+        &self,
+        layout: &MazeLayout,
+        walls: &[Aabb],
+        gap: f32,
+        near: impl Fn(Edge) -> I,
+    ) -> Maze {
+        let mut built = self.clone();
         // One buffer for every edge's intervals: this runs after every edit, within the frame.
         let mut covered: Vec<(f32, f32)> = Vec::new();
         for k in 0..self.edge_count() {
             let Some(e) = self.edge_at(k) else { continue };
             let (line, along) = layout.edge_line(e);
             covered.clear();
-            for w in buckets.near(e).map(|i| &walls[i]) {
+            for w in near(e).map(|i| &walls[i]) {
                 let (lo, hi, across) = if along == 0 {
                     (w.min.x, w.max.x, (w.min.y, w.max.y))
                 } else {
@@ -204,16 +216,24 @@ impl Buckets {
         Self { width: w, height: h, start: count, items }
     }
 
-    /// The walls in the buckets around edge `e` (a wall may come more than once).
+    /// The walls in the buckets edge `e`'s line can touch (a wall may come more than once): the
+    /// line lies on a bucket boundary, so the buckets on both sides of it, along its cell and
+    /// one beyond each end, where a wall touching the line's end sits.
     fn near(&self, e: Edge) -> impl Iterator<Item = usize> + '_ {
-        let (col, row) = match e {
-            Edge::Horizontal { col, row } | Edge::Vertical { col, row } => (col as usize + 1, row as usize + 1),
-        };
         let (w, h) = (self.width, self.height);
-        let rows = row.saturating_sub(1)..(row + 1).min(h - 1) + 1;
+        let (rows, cols) = match e {
+            // Bucket coordinates: one more than the maze's, for the outside row and column.
+            Edge::Horizontal { col, row } => {
+                let (c, r) = (col as usize + 1, row as usize + 1);
+                (r - 1..=r.min(h - 1), c - 1..=(c + 1).min(w - 1))
+            }
+            Edge::Vertical { col, row } => {
+                let (c, r) = (col as usize + 1, row as usize + 1);
+                (r - 1..=(r + 1).min(h - 1), c - 1..=c.min(w - 1))
+            }
+        };
         rows.flat_map(move |r| {
-            let (c0, c1) = (col.saturating_sub(1), (col + 1).min(w - 1));
-            let span = self.start[r * w + c0] as usize..self.start[r * w + c1 + 1] as usize;
+            let span = self.start[r * w + cols.start()] as usize..self.start[r * w + cols.end() + 1] as usize;
             self.items[span].iter().map(|&i| i as usize)
         })
     }
@@ -450,5 +470,44 @@ mod tests {
         let open = (0..maze.edge_count()).filter_map(|k| maze.edge_at(k)).find(|&e| !maze.wall(e)).unwrap();
         let built = maze.as_built(&layout, &paint(walls, &[Edit::Draw(layout.edge_rect(open))], 0.25), 0.05);
         assert!(built.wall(open));
+    }
+
+    #[test]
+    fn the_buckets_find_what_every_wall_finds() {
+        use rand::{RngExt, SeedableRng};
+        // Cells whose edges round (0.1 m has no exact binary form), as the pour scene's do.
+        let layout = MazeLayout { cell_size: 0.1, wall_thickness: 0.02, origin: Vec2::new(0.03, 0.47) };
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for seed in 0..200 {
+            let maze = Maze::generate(&MazeSettings { width: 6, height: 4, seed, ..MazeSettings::default() });
+            let mut walls = maze.wall_rects(&layout);
+            walls.retain(|_| rng.random_bool(0.7));
+            // Walls touching an edge's line from either side or lying on it, from one of its ends
+            // or both, and walls anywhere.
+            for _ in 0..rng.random_range(0..12) {
+                let e = maze.edge_at(rng.random_range(0..maze.edge_count())).unwrap();
+                let ((at, lo, hi), along) = layout.edge_line(e);
+                let (t, cut) = ([0.0, 0.005, 0.05][rng.random_range(0..3)], rng.random_range(0.0..0.1));
+                let (a0, a1) = match rng.random_range(0..3) {
+                    0 => (lo - cut, lo + cut),
+                    1 => (hi - cut, hi + cut),
+                    _ => (lo + cut * 0.1, hi - cut * 0.1),
+                };
+                let (b0, b1) = [(at - t, at), (at, at + t), (at, at)][rng.random_range(0..3)];
+                let (min, max) = if along == 0 {
+                    (Vec2::new(a0, b0), Vec2::new(a1, b1))
+                } else {
+                    (Vec2::new(b0, a0), Vec2::new(b1, a1))
+                };
+                walls.push(Aabb { min, max });
+            }
+            for _ in 0..rng.random_range(0..4) {
+                let p = Vec2::new(rng.random_range(-0.2..1.8), rng.random_range(0.3..1.7));
+                walls
+                    .push(Aabb::from_corners(p, p + Vec2::new(rng.random_range(0.0..0.6), rng.random_range(0.0..0.6))));
+            }
+            let every = maze.built_from(&layout, &walls, 0.02, |_| 0..walls.len());
+            assert_eq!(maze.as_built(&layout, &walls, 0.02), every, "seed {seed}");
+        }
     }
 }

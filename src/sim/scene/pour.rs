@@ -142,7 +142,11 @@ impl PourMaze {
 
     /// The maze with its toggles applied (draws and erasures are the walls', not the grid's).
     pub fn maze(&self) -> Maze {
-        let mut maze = Maze::generate(&self.settings);
+        self.toggled(Maze::generate(&self.settings))
+    }
+
+    /// `maze`, the one the settings generate, with this spec's toggles made.
+    fn toggled(&self, mut maze: Maze) -> Maze {
         for edit in &self.edits {
             if let Edit::Toggle(e) = edit {
                 maze.toggle(*e);
@@ -212,7 +216,7 @@ pub fn pour_physics() -> Physics {
 pub fn build(spec: &PourMaze) -> Scene {
     let generated = Maze::generate(&spec.settings);
     let mut scene = pour_scene(&generated, spec.particles);
-    let maze = spec.maze();
+    let maze = spec.toggled(generated);
     scene.walls = paint(maze.wall_rects(&pour_layout(&maze)), &spec.edits, POUR_CELL);
     let inside = |p: Vec2, half: Vec2| p.clamp(scene.domain.min + half, scene.domain.max - half);
     if let (Some(at), Some(e)) = (spec.source, scene.emitters.first_mut()) {
