@@ -4,6 +4,7 @@
 
 use super::actions::DemoAction;
 use super::storage;
+use super::world_panel::copy_field;
 use crate::plugins::level_plugin::LevelState;
 use crate::sim::maze::MazeSettings;
 use crate::sim::play::level::{Goal, Level, LevelTool, Outcome};
@@ -151,11 +152,7 @@ pub(super) fn level_screens(
         if let Some(replay) = &state.replay {
             let code = replay.code();
             ui.horizontal(|ui| {
-                ui.label("replay");
-                let mut shown = code.clone();
-                ui.add(egui::TextEdit::singleline(&mut shown).desired_width(160.0));
-                if ui.button("Copy").clicked() {
-                    ui.ctx().copy_text(code.clone());
+                if copy_field(ui, "replay", &code, 160.0) {
                     *notice = Some("the replay code is on the clipboard".into());
                 }
                 if ui.button("Save").clicked() {

@@ -117,11 +117,7 @@ pub(super) fn world_section(
         match &code {
             Some(c) => {
                 ui.horizontal(|ui| {
-                    ui.label("code");
-                    let mut shown = c.clone();
-                    ui.add(egui::TextEdit::singleline(&mut shown).desired_width(170.0));
-                    if ui.button("Copy").clicked() {
-                        ui.ctx().copy_text(c.clone());
+                    if copy_field(ui, "code", c, 170.0) {
                         notice.0 = Some("the code is on the clipboard".into());
                     }
                 });
@@ -203,4 +199,17 @@ fn download(state: Option<&SandboxState>, config: &FluidConfig, name: &str) -> R
     let name = storage::clean_name(name).unwrap_or_else(|| "maze".into());
     let text = scene_text(state, config).ok_or("there is no scene to save")?;
     storage::download(&name, &text)
+}
+
+/// A code shown in a read-only field after `label`, with a Copy button that puts it on the
+/// clipboard; whether it was pressed, so the caller can say so.
+pub(super) fn copy_field(ui: &mut egui::Ui, label: &str, code: &str, width: f32) -> bool {
+    ui.label(label);
+    let mut shown = code.to_string();
+    ui.add(egui::TextEdit::singleline(&mut shown).desired_width(width));
+    let copied = ui.button("Copy").clicked();
+    if copied {
+        ui.ctx().copy_text(code.to_string());
+    }
+    copied
 }

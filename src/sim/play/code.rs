@@ -130,10 +130,7 @@ pub fn encode(shared: &Shared) -> String {
     let preset = shared.preset.map_or(0, |p| 1 + Preset::ALL.iter().position(|q| *q == p).unwrap_or(0) as u64);
     out.count(preset);
     shared.physics.pack(&mut out);
-    let mut bytes = out.bytes().to_vec();
-    let crc = crc16(&bytes);
-    bytes.extend(crc.to_be_bytes());
-    format!("{PREFIX}{}", base64url(&bytes))
+    format!("{PREFIX}{}", seal(out.bytes()))
 }
 
 /// The shortest code of `maze` run with `physics`: taken over no preset and over each one, the
@@ -161,15 +158,8 @@ pub fn decode(code: &str) -> Result<Shared, String> {
             _ => Err("a maze code starts with 'mf1-'".into()),
         };
     };
-    let bytes = unbase64url(body).ok_or("the code has a character that is not base64url (A-Z a-z 0-9 - _)")?;
-    if bytes.len() < 3 {
-        return Err("the code is too short: it was cut off".into());
-    }
-    let (payload, crc) = bytes.split_at(bytes.len() - 2);
-    if crc16(payload).to_be_bytes() != crc {
-        return Err("the code's checksum does not match: it was cut off or mistyped".into());
-    }
-    let mut r = BitReader::new(payload);
+    let payload = unseal(body, "code")?;
+    let mut r = BitReader::new(&payload);
     let short = || "the code ends too soon".to_string();
     let mut settings = MazeSettings::default();
     crate::sim::maze::MazePatch::unpack(&mut r)?.apply(&mut settings);
@@ -231,8 +221,30 @@ pub fn decode(code: &str) -> Result<Shared, String> {
     Ok(shared)
 }
 
+/// `payload` with its CRC after it, as base64url: the body of a code after its prefix.
+pub(crate) fn seal(payload: &[u8]) -> String {
+    let mut bytes = payload.to_vec();
+    bytes.extend(crc16(payload).to_be_bytes());
+    base64url(&bytes)
+}
+
+/// The payload `seal` made `body` from; one line, naming the `what` (a code, a replay code),
+/// when a character is not base64url, the body is cut short or the checksum does not match.
+pub(crate) fn unseal(body: &str, what: &str) -> Result<Vec<u8>, String> {
+    let mut bytes =
+        unbase64url(body).ok_or(format!("the {what} has a character that is not base64url (A-Z a-z 0-9 - _)"))?;
+    if bytes.len() < 3 {
+        return Err(format!("the {what} is too short: it was cut off"));
+    }
+    let crc = bytes.split_off(bytes.len() - 2);
+    if crc16(&bytes).to_be_bytes()[..] != crc[..] {
+        return Err(format!("the {what}'s checksum does not match: it was cut off or mistyped"));
+    }
+    Ok(bytes)
+}
+
 /// CRC-16/CCITT-FALSE (polynomial 0x1021, initial 0xffff).
-pub(crate) fn crc16(bytes: &[u8]) -> u16 {
+fn crc16(bytes: &[u8]) -> u16 {
     let mut crc = 0xffffu16;
     for &b in bytes {
         crc ^= u16::from(b) << 8;

@@ -4,7 +4,7 @@
 //! which must be the one it claims. As a file it is RON; as a code, `mfr1-` and base64url of a
 //! bit-packed form with a CRC-16, like the share codes.
 
-use super::code::{base64url, crc16, unbase64url};
+use super::code::{seal, unseal};
 use super::daily;
 use super::level::{Level, MAX_INPUTS, PlayInput, Timed};
 use super::pack;
@@ -164,23 +164,14 @@ impl Replay {
             last = t.step;
             pack_input(&t.input, &mut out);
         }
-        let mut bytes = out.bytes().to_vec();
-        bytes.extend(crc16(&bytes).to_be_bytes());
-        format!("{PREFIX}{}", base64url(&bytes))
+        format!("{PREFIX}{}", seal(out.bytes()))
     }
 
     /// Reads a replay code back; one line says what is wrong with a bad one.
     pub fn from_code(code: &str) -> Result<Self, String> {
         let body = code.trim().strip_prefix(PREFIX).ok_or("a replay code starts with 'mfr1-'")?;
-        let bytes = unbase64url(body).ok_or("the replay code has a character that is not base64url")?;
-        if bytes.len() < 3 {
-            return Err("the replay code is too short: it was cut off".into());
-        }
-        let (payload, crc) = bytes.split_at(bytes.len() - 2);
-        if crc16(payload).to_be_bytes() != crc {
-            return Err("the replay code's checksum does not match: it was cut off or mistyped".into());
-        }
-        let mut r = BitReader::new(payload);
+        let payload = unseal(body, "replay code")?;
+        let mut r = BitReader::new(&payload);
         let short = || "the replay code ends too soon".to_string();
         let level = match r.take(1).ok_or_else(short)? {
             0 => LevelRef::Pack(u32::try_from(r.count().ok_or_else(short)?).map_err(|_| "no such level")?),
